@@ -1,0 +1,474 @@
+"""The analytical squeal prediction of Meehan (2020), a whole batch of cases per call.
+
+References
+----------
+.. [1] P. A. Meehan, "Prediction of wheel squeal noise under mode coupling",
+   J. Sound Vib. 465 (2020) 115025, doi:10.1016/j.jsv.2019.115025.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, fields, is_dataclass
+from enum import IntEnum, IntFlag
+from itertools import pairwise
+from typing import Any, TypeVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from domain import amplitude, coupling, creep
+from domain.rail import rail_at_contact_angle
+
+Array = NDArray[np.float64]
+
+#: |f_np| above which the paper's analytical errors exceeded 3 dB (36).
+NON_PROPORTIONALITY_LIMIT = 500.0
+#: SPL above which the analytical model loses accuracy (§3.4) [dB].
+HIGH_SPL_LIMIT = 125.0
+
+
+class AmplitudeStatus(IntEnum):
+    """Why the limit-cycle amplitude is (or is not) a number."""
+
+    SOLVED = 0  #: −π < R < 0: solved from (23)
+    NO_SQUEAL = 1  #: the dominant mode decays: amplitude 0
+    SLIP_REGION = 2  #: squeal with ξ_o ≤ ξ_c: (23) does not apply
+    UNBOUNDED = 3  #: R ≤ −π: no limit cycle inside the bilinear creep model
+
+
+class ScopeWarning(IntFlag):
+    """Scope checks of the analytical model, MODEL.md §5."""
+
+    NONE = 0
+    REVERSE_SLIDING = 1  #: A_ω exceeds (V_c/cos θ_c + ξ_c V_0) cos q
+    HIGH_SPL = 2  #: SPL above 125 dB
+    NON_PROPORTIONAL_DAMPING = 4  #: |f_np| > 500
+    SLIP_REGION = 8  #: ξ_o ≤ ξ_c and the mode still grows
+    UNBOUNDED = 16  #: R ≤ −π
+    STIFFNESS_COUPLING = 32  #: D < 0: the paper's amplitudes go beyond the creep model here
+
+
+SCOPE_WARNING_TEXT: dict[ScopeWarning, str] = {
+    ScopeWarning.REVERSE_SLIDING: "the creep oscillation reaches reverse full sliding: the "
+    "amplitude exceeds the bilinear creep model's range (Meehan 2020, §3.2)",
+    ScopeWarning.HIGH_SPL: "SPL above 125 dB: the analytical model loses accuracy (§3.4)",
+    ScopeWarning.NON_PROPORTIONAL_DAMPING: "|f_np| > 500: strongly non-proportional damping, "
+    "analytical errors may exceed 3 dB (36)",
+    ScopeWarning.SLIP_REGION: "nominal creepage at or below the critical creep with a growing "
+    "mode: the energy balance (23) does not apply",
+    ScopeWarning.UNBOUNDED: "R <= -pi: no limit cycle inside the bilinear creep model; the "
+    "amplitude is bounded only by creep nonlinearity beyond it",
+    ScopeWarning.STIFFNESS_COUPLING: "stiffness mode coupling (D < 0): check the amplitude with "
+    "the time-domain simulation",
+}
+
+
+@dataclass(frozen=True)
+class SquealCase:
+    """A batch of squeal cases as arrays of one shape (scalars broadcast).
+
+    Attributes
+    ----------
+    wheel_mass, wheel_damping, wheel_stiffness : numpy.ndarray
+        Wheel modal mass [kg], damping [N·s/m], stiffness [N/m].
+    sliding_direction : numpy.ndarray
+        d_w: +1 leading inner wheel, −1 leading outer wheel [-].
+    mode_angle : numpy.ndarray
+        q, wheel mode direction to the contact plane [rad]; θ_c for an axial mode.
+    rail_vertical_mass, rail_vertical_damping, rail_vertical_stiffness : numpy.ndarray
+        Rail vertical modal parameters [kg], [N·s/m], [N/m].
+    rail_lateral_mass, rail_lateral_damping, rail_lateral_stiffness : numpy.ndarray
+        Rail lateral modal parameters; equal to the vertical ones for a rail given directly in
+        the contact direction.
+    contact_stiffness, normal_load, contact_angle : numpy.ndarray
+        k_H [N/m], N [N], θ_c [rad].
+    static_friction, critical_creep, contact_parameter : numpy.ndarray
+        μ_s [-], ξ_c [-], k_z3 [N].
+    slip_slope, sliding_slope : numpy.ndarray
+        k_z1, k_z2 [-]; NaN entries are tuned to the de Beer curve by (35).
+    angle_of_attack, rolling_speed : numpy.ndarray
+        θ_A [rad], V_0 [m/s].
+    spl_offset : numpy.ndarray
+        SPL_const [dB].
+    """
+
+    wheel_mass: Array
+    wheel_damping: Array
+    wheel_stiffness: Array
+    sliding_direction: Array
+    mode_angle: Array
+    rail_vertical_mass: Array
+    rail_vertical_damping: Array
+    rail_vertical_stiffness: Array
+    rail_lateral_mass: Array
+    rail_lateral_damping: Array
+    rail_lateral_stiffness: Array
+    contact_stiffness: Array
+    normal_load: Array
+    contact_angle: Array
+    static_friction: Array
+    critical_creep: Array
+    contact_parameter: Array
+    slip_slope: Array
+    sliding_slope: Array
+    angle_of_attack: Array
+    rolling_speed: Array
+    spl_offset: Array
+
+    @classmethod
+    def from_arrays(cls, **values: ArrayLike) -> SquealCase:
+        """Broadcast the given arrays to one shape; absent slopes are NaN (tuned by (35))."""
+        values.setdefault("slip_slope", np.nan)
+        values.setdefault("sliding_slope", np.nan)
+        names = [f.name for f in fields(cls)]
+        missing = set(names) - set(values)
+        if missing:
+            raise TypeError(f"missing case arrays: {sorted(missing)}")
+        arrays = np.broadcast_arrays(*(np.asarray(values[n], dtype=float) for n in names))
+        return cls(**{n: np.ascontiguousarray(a) for n, a in zip(names, arrays, strict=True)})
+
+    @property
+    def rail_mass(self) -> Array:
+        """m_r at the contact angle (A.1) [kg]."""
+        return rail_at_contact_angle(
+            self.rail_vertical_mass, self.rail_lateral_mass, self.contact_angle
+        )
+
+    @property
+    def rail_damping(self) -> Array:
+        """c_r at the contact angle (A.1) [N·s/m]."""
+        return rail_at_contact_angle(
+            self.rail_vertical_damping, self.rail_lateral_damping, self.contact_angle
+        )
+
+    @property
+    def rail_stiffness(self) -> Array:
+        """k_r at the contact angle (A.1) [N/m]."""
+        return rail_at_contact_angle(
+            self.rail_vertical_stiffness, self.rail_lateral_stiffness, self.contact_angle
+        )
+
+
+@dataclass(frozen=True)
+class Linearisation:
+    """The linearised squeal system of a batch: creep slopes and closed-form modes."""
+
+    case: SquealCase
+    nominal_creepage: Array
+    friction: Array
+    slip_slope: Array
+    sliding_slope: Array
+    creep_slope: Array
+    analytical_contact_parameter: Array
+    rail_mass: Array
+    rail_damping: Array
+    rail_stiffness: Array
+    modes: coupling.ModalCoupling
+    effective_damping: Array  # (..., 2) [N·s/m], with c_si (c_si− under stiffness coupling)
+    growth_rates: Array  # (..., 2) [1/s], σ_i of (19) with c_si
+
+    def growth_rate_pairs(self) -> Array:
+        """σ_i with (c_si−, c_si+) of (21), shape (..., 2, 2) [1/s]: under stiffness coupling
+        the growing and the decaying member of the coupled pair."""
+        m, c = self.modes, self.case
+        c_eff = coupling.effective_damping(
+            m.system_modal_damping_pair,
+            m.forcing_factor.real[..., None],
+            self.creep_slope[..., None, None],
+            self.analytical_contact_parameter[..., None, None],
+            c.rolling_speed[..., None, None],
+        )
+        return coupling.growth_rate(c_eff, m.modal_mass[..., None])
+
+    def matrices(self) -> tuple[Array, Array, Array]:
+        """M, C_lin, K of the linearised system, C_lin with the creep slope on the wheel."""
+        c = self.case
+        M, C, K = coupling.structural_matrices(
+            c.wheel_mass,
+            c.wheel_damping,
+            c.wheel_stiffness,
+            self.rail_mass,
+            self.rail_damping,
+            self.rail_stiffness,
+            c.contact_stiffness,
+            c.mode_angle,
+            self.friction,
+            c.sliding_direction,
+        )
+        C = C.copy()
+        C[..., 0, 0] += self.creep_slope * self.analytical_contact_parameter / c.rolling_speed
+        return M, C, K
+
+    def exact(self) -> coupling.ExactModes:
+        """Exact complex eigenvalues of the linearised system (the cross-check of (19))."""
+        return coupling.exact_modes(*self.matrices())
+
+
+def linearise(case: SquealCase) -> Linearisation:
+    """Creep slopes, nominal friction and the closed-form modes of every case.
+
+    The friction coefficient in the coupling terms is the de Beer value at the nominal
+    creepage, μ(ξ_o) (MODEL.md §3 *Reading*); the growth uses the bilinear slope at ξ_o,
+    k_z2 beyond the critical creep and k_z1 below it, with k_z3a = N/ξ_c (§4 *Reading*).
+    """
+    c = case
+    xi_o = creep.nominal_creepage(c.angle_of_attack, c.contact_angle)
+    de_beer = (c.static_friction, c.contact_parameter, c.normal_load, c.rolling_speed)
+    mu = creep.de_beer_friction(xi_o, *de_beer)
+    tuned = creep.bilinear_slopes(xi_o, c.critical_creep, *de_beer)
+    kz1 = np.where(np.isnan(c.slip_slope), tuned.slip_slope, c.slip_slope)
+    kz2 = np.where(np.isnan(c.sliding_slope), tuned.sliding_slope, c.sliding_slope)
+    kz = np.where(xi_o > c.critical_creep, kz2, kz1)
+    kz3a = creep.analytical_contact_parameter(c.normal_load, c.critical_creep)
+    m_r, c_r, k_r = c.rail_mass, c.rail_damping, c.rail_stiffness
+    modes = coupling.modal_coupling(
+        c.wheel_mass,
+        c.wheel_damping,
+        c.wheel_stiffness,
+        m_r,
+        c_r,
+        k_r,
+        c.contact_stiffness,
+        c.mode_angle,
+        mu,
+        c.sliding_direction,
+    )
+    c_eff = coupling.effective_damping(
+        modes.system_modal_damping,
+        modes.forcing_factor.real,
+        kz[..., None],
+        kz3a[..., None],
+        c.rolling_speed[..., None],
+    )
+    sigma = coupling.growth_rate(c_eff, modes.modal_mass)
+    return Linearisation(
+        case=c,
+        nominal_creepage=xi_o,
+        friction=mu,
+        slip_slope=kz1,
+        sliding_slope=kz2,
+        creep_slope=kz,
+        analytical_contact_parameter=kz3a,
+        rail_mass=m_r,
+        rail_damping=c_r,
+        rail_stiffness=k_r,
+        modes=modes,
+        effective_damping=c_eff,
+        growth_rates=sigma,
+    )
+
+
+@dataclass(frozen=True)
+class SquealPrediction:
+    """Analytical squeal prediction of a batch of cases; arrays of the batch shape.
+
+    Attributes
+    ----------
+    squeal : numpy.ndarray of bool
+        The dominant mode grows (σ > 0).
+    velocity_amplitude : numpy.ndarray
+        Limit-cycle wheel velocity amplitude from (23) [m/s]; 0 without squeal, NaN where the
+        model has no bounded answer (see ``amplitude_status``).
+    velocity_amplitude_taylor : numpy.ndarray
+        The Taylor form (24) [m/s]; NaN where it has no value.
+    spl : numpy.ndarray
+        Sound pressure level (9) [dB]; NaN without a finite, non-zero amplitude.
+    frequency : numpy.ndarray
+        Undamped frequency of the dominant mode, Re(√λ_i)/2π [Hz].
+    growth_rate : numpy.ndarray
+        σ of the dominant mode (19) [1/s].
+    mode : numpy.ndarray of int8
+        Dominant mode, 1 or 2.
+    regime, coupling_effect : numpy.ndarray of int8
+        :class:`domain.coupling.Regime` and :class:`domain.coupling.CouplingEffect` codes.
+    modal_damping : numpy.ndarray
+        c_si of the dominant mode, c_si− under stiffness coupling [N·s/m].
+    amplitude_status : numpy.ndarray of int8
+        :class:`AmplitudeStatus` codes.
+    warnings : numpy.ndarray of int16
+        :class:`ScopeWarning` bit flags.
+    within_creep_model : numpy.ndarray of bool
+        The amplitude is a number inside the bilinear creep model's range.
+    non_proportionality : numpy.ndarray
+        f_np (36) [-]; ±inf for one-way coupling.
+    reverse_sliding_limit : numpy.ndarray
+        Amplitude at which the creep reaches reverse full sliding [m/s].
+    linearisation : Linearisation
+        The creep slopes, friction and modal solution behind the prediction.
+    """
+
+    squeal: NDArray[np.bool_]
+    velocity_amplitude: Array
+    velocity_amplitude_taylor: Array
+    spl: Array
+    frequency: Array
+    growth_rate: Array
+    mode: NDArray[np.int8]
+    regime: NDArray[np.int8]
+    coupling_effect: NDArray[np.int8]
+    modal_damping: Array
+    amplitude_status: NDArray[np.int8]
+    warnings: NDArray[np.int16]
+    within_creep_model: NDArray[np.bool_]
+    non_proportionality: Array
+    reverse_sliding_limit: Array
+    linearisation: Linearisation
+
+
+def predict(case: SquealCase, workers: int | None = None) -> SquealPrediction:
+    """Predict squeal occurrence, amplitude and SPL for every case of a batch.
+
+    Parameters
+    ----------
+    case : SquealCase
+        The batch.
+    workers : int, optional
+        Threads for a large one-dimensional batch (default: the number of cores). numpy
+        releases the GIL inside its array loops, so chunks of one batch run in parallel;
+        batches under ``2 * PARALLEL_CHUNK`` cases run in the calling thread.
+
+    Returns
+    -------
+    SquealPrediction
+
+    Notes
+    -----
+    The dominant mode is the one with the larger growth rate σ_i (19). Its amplitude solves
+    the energy balance (23) with c_si and k_Fi of that mode; (24) is given beside it.
+    The scope checks of MODEL.md §5 become :class:`ScopeWarning` flags.
+
+    References
+    ----------
+    .. [1] Meehan (2020), eqs. (9), (17)–(24), (36).
+    """
+    n = case.wheel_mass.size
+    threads = min(workers or os.cpu_count() or 1, n // PARALLEL_CHUNK)
+    if case.wheel_mass.ndim != 1 or threads < 2:
+        return _predict(case)
+    bounds = np.linspace(0, n, threads + 1).astype(int)
+    chunks = [_slice(case, slice(a, b)) for a, b in pairwise(bounds.tolist())]
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        parts = list(pool.map(_predict, chunks))
+    return _concatenate(parts)
+
+
+#: Smallest chunk worth a thread of its own [cases].
+PARALLEL_CHUNK = 20_000
+
+_T = TypeVar("_T")
+
+
+def _slice(obj: _T, index: slice) -> _T:
+    """The same dataclass with every array (and nested dataclass) cut to ``index``."""
+    values = {}
+    for f in fields(obj):  # type: ignore[arg-type]
+        v = getattr(obj, f.name)
+        values[f.name] = _slice(v, index) if is_dataclass(v) else v[index]
+    return type(obj)(**values)
+
+
+def _concatenate(parts: Sequence[_T]) -> _T:
+    """Join dataclasses of array chunks along the batch axis."""
+    first = parts[0]
+    values = {}
+    for f in fields(first):  # type: ignore[arg-type]
+        items = [getattr(p, f.name) for p in parts]
+        values[f.name] = (
+            _concatenate(items) if is_dataclass(items[0]) else np.concatenate(items, axis=0)
+        )
+    return type(first)(**values)
+
+
+def _predict(case: SquealCase) -> SquealPrediction:
+    lin = linearise(case)
+    c, modes = case, lin.modes
+    dominant = np.argmax(lin.growth_rates, axis=-1)[..., None]
+
+    def pick(x: NDArray[Any]) -> NDArray[Any]:
+        return np.take_along_axis(x, dominant, axis=-1)[..., 0]
+
+    sigma: Array = pick(lin.growth_rates)
+    c_s: Array = pick(modes.system_modal_damping)
+    k_F: Array = pick(modes.forcing_factor.real)
+    frequency: Array = np.sqrt(pick(modes.eigenvalues)).real / (2 * np.pi)
+    squeal = sigma > 0
+    sliding = lin.nominal_creepage > c.critical_creep
+    ratio = amplitude.energy_balance_ratio(
+        c_s,
+        k_F,
+        lin.slip_slope,
+        lin.sliding_slope,
+        lin.analytical_contact_parameter,
+        c.rolling_speed,
+    )
+    margin = amplitude.attack_margin(
+        c.angle_of_attack, c.contact_angle, c.critical_creep, c.mode_angle
+    )
+    solved = amplitude.velocity_amplitude(ratio, c.rolling_speed, margin)
+    taylor = amplitude.velocity_amplitude_taylor(
+        c_s,
+        k_F,
+        lin.slip_slope,
+        lin.sliding_slope,
+        lin.analytical_contact_parameter,
+        c.rolling_speed,
+        margin,
+    )
+    status = np.select(
+        [~squeal, ~sliding, ratio <= -np.pi, np.isfinite(solved)],
+        [
+            AmplitudeStatus.NO_SQUEAL,
+            AmplitudeStatus.SLIP_REGION,
+            AmplitudeStatus.UNBOUNDED,
+            AmplitudeStatus.SOLVED,
+        ],
+        # σ > 0 with R ≥ 0 can only come from a negative forcing factor; report it unbounded
+        # rather than invent a number.
+        AmplitudeStatus.UNBOUNDED,
+    ).astype(np.int8)
+    A = np.where(status == AmplitudeStatus.SOLVED, solved, np.nan)
+    A = np.where(status == AmplitudeStatus.NO_SQUEAL, 0.0, A)
+    taylor = np.where(status == AmplitudeStatus.NO_SQUEAL, 0.0, np.where(sliding, taylor, np.nan))
+    spl = amplitude.sound_pressure_level(A, c.spl_offset)
+    limit = amplitude.reverse_sliding_limit(
+        c.angle_of_attack, c.contact_angle, c.critical_creep, c.rolling_speed, c.mode_angle
+    )
+    f_np = coupling.non_proportionality(
+        c.wheel_mass, c.wheel_damping, lin.rail_mass, lin.rail_damping, c.mode_angle, modes.s
+    )
+    W = ScopeWarning
+    warnings = (
+        np.where(limit < A, W.REVERSE_SLIDING, 0)
+        | np.where(spl > HIGH_SPL_LIMIT, W.HIGH_SPL, 0)
+        | np.where(np.abs(f_np) > NON_PROPORTIONALITY_LIMIT, W.NON_PROPORTIONAL_DAMPING, 0)
+        | np.where(status == AmplitudeStatus.SLIP_REGION, W.SLIP_REGION, 0)
+        | np.where(status == AmplitudeStatus.UNBOUNDED, W.UNBOUNDED, 0)
+        | np.where(modes.regime == coupling.Regime.STIFFNESS_COUPLING, W.STIFFNESS_COUPLING, 0)
+    ).astype(np.int16)
+    within = np.isfinite(A) & ~(limit < A)
+    return SquealPrediction(
+        squeal=squeal,
+        velocity_amplitude=A,
+        velocity_amplitude_taylor=taylor,
+        spl=spl,
+        frequency=frequency,
+        growth_rate=sigma,
+        mode=(dominant[..., 0] + 1).astype(np.int8),
+        regime=modes.regime,
+        coupling_effect=coupling.coupling_effect(modes.coupling_factor),
+        modal_damping=c_s,
+        amplitude_status=status,
+        warnings=warnings,
+        within_creep_model=within,
+        non_proportionality=f_np,
+        reverse_sliding_limit=limit,
+        linearisation=lin,
+    )
+
+
+def scope_warning_texts(flags: int) -> list[str]:
+    """The scope warnings of one case's flag word, in a fixed order."""
+    return [text for flag, text in SCOPE_WARNING_TEXT.items() if flags & flag]

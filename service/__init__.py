@@ -1,0 +1,1 @@
+"""The squeal prediction REST service (FastAPI); wraps :mod:`domain`, never the reverse."""

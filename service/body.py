@@ -1,0 +1,61 @@
+"""Reading request bodies within the size limit, and choosing the response format."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import orjson
+from fastapi import Request
+from fastapi.responses import Response
+
+from service.problems import ProblemError
+
+JSON = "application/json"
+CSV = "text/csv"
+
+
+async def read_body(request: Request, limit: int) -> bytes:
+    """The whole body, refusing (413) anything larger than ``limit`` bytes before reading it
+    when Content-Length tells, and while streaming when it does not."""
+    declared = request.headers.get("content-length")
+    if declared is not None and declared.isdigit() and int(declared) > limit:
+        raise ProblemError(413, f"The body of {declared} bytes exceeds the limit of {limit}.")
+    chunks: list[bytes] = []
+    size = 0
+    async for chunk in request.stream():
+        size += len(chunk)
+        if size > limit:
+            raise ProblemError(413, f"The body exceeds the limit of {limit} bytes.")
+        chunks.append(chunk)
+    body = b"".join(chunks)
+    if not body:
+        raise ProblemError(400, "The request has no body.")
+    return body
+
+
+def media_type(request: Request) -> str:
+    """JSON or CSV from Content-Type (absent: JSON); 415 for anything else."""
+    raw = request.headers.get("content-type", JSON).split(";")[0].strip().lower()
+    if raw in (JSON, "application/problem+json", "") or raw.endswith("+json"):
+        return JSON
+    if raw in (CSV, "application/csv"):
+        return CSV
+    raise ProblemError(415, f"Content-Type {raw!r} is not accepted; send {JSON} or {CSV}.")
+
+
+def wants(request: Request, default: str) -> str:
+    """The response format: what Accept names, else ``default``."""
+    accept = request.headers.get("accept", "").lower()
+    if CSV in accept and JSON not in accept:
+        return CSV
+    if JSON in accept and CSV not in accept:
+        return JSON
+    return default
+
+
+def json_response(
+    content: Any, status_code: int = 200, headers: dict[str, str] | None = None
+) -> Response:
+    return Response(
+        orjson.dumps(content), status_code=status_code, media_type=JSON, headers=headers
+    )

@@ -1,0 +1,288 @@
+"""From request bodies to the domain's batch arrays: parsing, presets, completeness."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Sequence
+from functools import cache
+from typing import Any
+
+import numpy as np
+from pydantic import TypeAdapter, ValidationError
+
+from domain.parameters import PRESETS
+from domain.prediction import SquealCase
+from service import fastpath
+from service.problems import ProblemError, from_validation_errors
+from service.schemas import BatchRequest, Case, Rail, RailMode
+
+CASE_ADAPTER: TypeAdapter[Case] = TypeAdapter(Case)
+BATCH_ADAPTER: TypeAdapter[BatchRequest] = TypeAdapter(BatchRequest)
+
+#: (object, field, required) of every scalar leaf but the rail's.
+LEAVES: tuple[tuple[str, str, bool], ...] = (
+    ("wheel", "mass", True),
+    ("wheel", "damping", True),
+    ("wheel", "stiffness", True),
+    ("wheel", "position", True),
+    ("wheel", "mode_angle", False),
+    ("contact", "stiffness", True),
+    ("contact", "normal_load", True),
+    ("contact", "angle", True),
+    ("creep", "static_friction", True),
+    ("creep", "critical_creep", True),
+    ("creep", "contact_parameter", True),
+    ("creep", "slip_slope", False),
+    ("creep", "sliding_slope", False),
+    ("operation", "angle_of_attack", True),
+    ("operation", "rolling_speed", True),
+    ("acoustics", "spl_offset", True),
+)
+RAIL_FIELDS = ("mass", "damping", "stiffness")
+_EMPTY = Case()
+
+
+@cache
+def preset_cases() -> dict[str, Case]:
+    """The built-in parameter sets, validated through the same schema as requests."""
+    return {name: CASE_ADAPTER.validate_python(values) for name, values in PRESETS.items()}
+
+
+def preset(name: str) -> Case:
+    try:
+        return preset_cases()[name]
+    except KeyError:
+        known = ", ".join(sorted(preset_cases()))
+        raise ProblemError(404, f"Unknown preset {name!r}; known presets: {known}.") from None
+
+
+def parse_case(body: bytes) -> Case:
+    try:
+        return CASE_ADAPTER.validate_json(body)
+    except ValidationError as exc:
+        raise from_validation_errors(exc.errors()) from None
+
+
+def parse_batch(body: bytes, limit: int) -> list[Case]:
+    try:
+        cases = BATCH_ADAPTER.validate_json(body).cases
+    except ValidationError as exc:
+        raise from_validation_errors(exc.errors()) from None
+    check_count(len(cases), limit)
+    return cases
+
+
+def case_from_json(body: bytes) -> SquealCase:
+    """One case body to the domain's arrays: the fast path, else the schema's verdict."""
+    try:
+        return fastpath.resolve_case(body, preset_cases())
+    except fastpath.IrregularInputError:
+        return resolve([parse_case(body)])
+
+
+def batch_from_json(body: bytes, limit: int) -> SquealCase:
+    """A batch body ``{cases: [...]}`` to the domain's arrays."""
+    try:
+        return fastpath.resolve_batch(body, preset_cases(), limit)
+    except fastpath.IrregularInputError:
+        return resolve(parse_batch(body, limit), prefix="cases.")
+
+
+def batch_from_csv(body: bytes, limit: int) -> SquealCase:
+    return resolve(parse_csv(body, limit), prefix="cases.")
+
+
+def check_count(n: int, limit: int) -> None:
+    if n > limit:
+        raise ProblemError(413, f"cases: {n} cases exceed the limit of {limit} per request.")
+    if n == 0:
+        raise ProblemError(
+            422,
+            "cases: at least one case is required.",
+            [{"field": "cases", "message": "empty", "type": "too_short"}],
+        )
+
+
+def _csv_value(column: str, text: str) -> Any:
+    if column in ("preset", "wheel.position"):
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        return text  # left to the schema, which names the field and says it is not a number
+
+
+def parse_csv(body: bytes, limit: int) -> list[Case]:
+    """One case per row; dotted column names (``wheel.mass``); an empty cell is absent."""
+    try:
+        text = body.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise ProblemError(400, "The CSV body is not UTF-8.") from None
+    reader = csv.reader(io.StringIO(text))
+    try:
+        header = [h.strip() for h in next(reader)]
+    except StopIteration:
+        raise ProblemError(400, "The CSV body has no header row.") from None
+    rows: list[dict[str, Any]] = []
+    for line, row in enumerate(reader, start=2):
+        if not any(cell.strip() for cell in row):
+            continue
+        if len(row) != len(header):
+            raise ProblemError(
+                400, f"CSV line {line} has {len(row)} cells; the header has {len(header)}."
+            )
+        nested: dict[str, Any] = {}
+        for column, cell in zip(header, row, strict=True):
+            cell = cell.strip()
+            if not cell:
+                continue
+            node = nested
+            *heads, leaf = column.split(".")
+            for h in heads:
+                node = node.setdefault(h, {})
+                if not isinstance(node, dict):
+                    raise ProblemError(400, f"CSV column {column!r} clashes with another.")
+            if leaf in node:
+                raise ProblemError(400, f"CSV column {column!r} clashes with another.")
+            node[leaf] = _csv_value(column, cell)
+        rows.append(nested)
+    check_count(len(rows), limit)
+    try:
+        return BATCH_ADAPTER.validate_python({"cases": rows}).cases
+    except ValidationError as exc:
+        raise from_validation_errors(exc.errors()) from None
+
+
+def _rail(
+    case: Rail | None, base: Rail | None, where: str, errors: list[dict[str, str]]
+) -> tuple[Any, ...]:
+    """(vertical m, c, k, lateral m, c, k) of one case's rail after the preset merge."""
+    if case is not None and any(getattr(case, f) is not None for f in RAIL_FIELDS):
+        flat = tuple(getattr(case, f) for f in RAIL_FIELDS)
+        for f, v in zip(RAIL_FIELDS, flat, strict=True):
+            if v is None:
+                errors.append(
+                    {
+                        "field": f"{where}rail.{f}",
+                        "message": "Field required with the rail given in the contact direction",
+                        "type": "missing",
+                    }
+                )
+        return (*flat, *flat)
+    base_is_flat = base is not None and base.mass is not None
+    if base_is_flat and (case is None or (case.vertical is None and case.lateral is None)):
+        assert base is not None
+        flat = (base.mass, base.damping, base.stiffness)
+        return (*flat, *flat)
+    out: list[Any] = []
+    for direction in ("vertical", "lateral"):
+        given: RailMode | None = getattr(case, direction) if case is not None else None
+        fallback: RailMode | None = (
+            getattr(base, direction) if base is not None and not base_is_flat else None
+        )
+        for f in RAIL_FIELDS:
+            v = getattr(given, f) if given is not None else None
+            if v is None and fallback is not None:
+                v = getattr(fallback, f)
+            if v is None:
+                errors.append(
+                    {
+                        "field": f"{where}rail.{direction}.{f}",
+                        "message": "Field required",
+                        "type": "missing",
+                    }
+                )
+            out.append(v)
+    return tuple(out)
+
+
+def resolve(cases: Sequence[Case], prefix: str = "") -> SquealCase:
+    """Merge presets, check completeness and build the domain's batch arrays.
+
+    ``prefix`` is ``"cases."`` for a batch, so that errors name ``cases.3.wheel.mass``.
+    """
+    n = len(cases)
+    bases = [preset(c.preset) if c.preset is not None else _EMPTY for c in cases]
+    where = [f"{prefix}{i}." if prefix else "" for i in range(n)]
+    errors: list[dict[str, str]] = []
+    columns: dict[tuple[str, str], list[Any]] = {}
+    for obj in ("wheel", "contact", "creep", "operation", "acoustics"):
+        given = [getattr(c, obj) for c in cases]
+        fallback = [getattr(b, obj) for b in bases]
+        for o, f, required in LEAVES:
+            if o != obj:
+                continue
+            col = [None if g is None else getattr(g, f) for g in given]
+            for i, v in enumerate(col):
+                if v is None and fallback[i] is not None:
+                    col[i] = getattr(fallback[i], f)
+                if required and col[i] is None:
+                    errors.append(
+                        {
+                            "field": f"{where[i]}{obj}.{f}",
+                            "message": "Field required",
+                            "type": "missing",
+                        }
+                    )
+            columns[(obj, f)] = col
+    rails = [_rail(c.rail, b.rail, w, errors) for c, b, w in zip(cases, bases, where, strict=True)]
+    if errors:
+        raise ProblemError(422, f"{errors[0]['field']}: {errors[0]['message']}", errors[:50])
+
+    def arr(obj: str, f: str) -> np.ndarray[Any, np.dtype[np.float64]]:
+        return np.array([math.nan if v is None else v for v in columns[(obj, f)]], dtype=float)
+
+    contact_angle = arr("contact", "angle")
+    mode_angle = arr("wheel", "mode_angle")
+    rail = np.array(rails, dtype=float).reshape(n, 6)
+    return SquealCase.from_arrays(
+        wheel_mass=arr("wheel", "mass"),
+        wheel_damping=arr("wheel", "damping"),
+        wheel_stiffness=arr("wheel", "stiffness"),
+        sliding_direction=np.array(
+            [-1.0 if p == "leading_outer" else 1.0 for p in columns[("wheel", "position")]]
+        ),
+        mode_angle=np.where(np.isnan(mode_angle), contact_angle, mode_angle),
+        rail_vertical_mass=rail[:, 0],
+        rail_vertical_damping=rail[:, 1],
+        rail_vertical_stiffness=rail[:, 2],
+        rail_lateral_mass=rail[:, 3],
+        rail_lateral_damping=rail[:, 4],
+        rail_lateral_stiffness=rail[:, 5],
+        contact_stiffness=arr("contact", "stiffness"),
+        normal_load=arr("contact", "normal_load"),
+        contact_angle=contact_angle,
+        static_friction=arr("creep", "static_friction"),
+        critical_creep=arr("creep", "critical_creep"),
+        contact_parameter=arr("creep", "contact_parameter"),
+        slip_slope=arr("creep", "slip_slope"),
+        sliding_slope=arr("creep", "sliding_slope"),
+        angle_of_attack=arr("operation", "angle_of_attack"),
+        rolling_speed=arr("operation", "rolling_speed"),
+        spl_offset=arr("acoustics", "spl_offset"),
+    )
+
+
+def merged_case(case: Case) -> dict[str, Any]:
+    """The case with its preset applied, as a plain nested dict (for the CLI and jobs)."""
+    base = preset(case.preset).model_dump(exclude_none=True) if case.preset else {}
+    given = case.model_dump(exclude_none=True, exclude={"preset"})
+    rail_given = given.get("rail", {})
+    if any(k in rail_given for k in RAIL_FIELDS) or (
+        "mass" in base.get("rail", {}) and ("vertical" in rail_given or "lateral" in rail_given)
+    ):
+        base.pop("rail", None)  # the other rail form replaces the preset's wholesale
+    for key, value in given.items():
+        if isinstance(value, dict):
+            node = base.setdefault(key, {})
+            for k, v in value.items():
+                if isinstance(v, dict):
+                    node.setdefault(k, {}).update(v)
+                else:
+                    node[k] = v
+        else:
+            base[key] = value
+    base.pop("preset", None)
+    return base

@@ -1,0 +1,113 @@
+"""The ``squeal`` command: serve the API, or predict a case from the command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+from service.settings import get_settings
+
+
+def _parse_value(text: str) -> Any:
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return text
+
+
+def apply_overrides(case: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
+    """Apply ``dotted.path=value`` overrides (values parsed as JSON, else kept as text)."""
+    for item in overrides:
+        path, sep, raw = item.partition("=")
+        if not sep or not path:
+            raise SystemExit(f"squeal: --set wants PATH=VALUE, got {item!r}")
+        node = case
+        *heads, leaf = path.split(".")
+        for h in heads:
+            child = node.setdefault(h, {})
+            if not isinstance(child, dict):
+                raise SystemExit(f"squeal: --set {path}: {h} is not an object")
+            node = child
+        node[leaf] = _parse_value(raw)
+    return case
+
+
+def read_case(args: argparse.Namespace) -> dict[str, Any]:
+    if args.file in (None, "-"):
+        text = "" if (args.file is None and sys.stdin.isatty()) else sys.stdin.read()
+    else:
+        with open(args.file, encoding="utf-8") as fh:
+            text = fh.read()
+    case: dict[str, Any] = json.loads(text) if text.strip() else {}
+    if not isinstance(case, dict):
+        raise SystemExit("squeal: the case must be a JSON object")
+    if args.preset:
+        case["preset"] = args.preset
+    return apply_overrides(case, args.set or [])
+
+
+def _predict(args: argparse.Namespace) -> int:
+    from domain.prediction import predict
+    from service import cases
+    from service.problems import ProblemError
+    from service.results import encode, prediction_records
+
+    body = json.dumps(read_case(args)).encode()
+    try:
+        result = prediction_records(predict(cases.case_from_json(body)))[0]
+    except ProblemError as exc:
+        error = {"status": exc.status, "detail": exc.detail, "errors": exc.errors}
+        print(json.dumps(error, indent=2), file=sys.stderr)
+        return 2
+    print(json.dumps(json.loads(encode(result)), indent=2))
+    return 0
+
+
+def _serve(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    settings = get_settings()
+    uvicorn.run(
+        "service.main:app",
+        host=args.host or settings.host,
+        port=args.port if args.port is not None else settings.port,
+        log_level=args.log_level,
+    )
+    return 0
+
+
+def _case_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", nargs="?", help="case JSON file ('-' or absent: stdin)")
+    p.add_argument("--preset", help="start from a built-in parameter set")
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="PATH=VALUE",
+        help="override a field, e.g. --set contact.angle=0.16 (repeatable)",
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="squeal", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    serve = sub.add_parser("serve", help="start the REST service")
+    serve.add_argument("--host")
+    serve.add_argument("--port", type=int)
+    serve.add_argument("--log-level", default="info")
+    serve.set_defaults(func=_serve)
+    predict = sub.add_parser("predict", help="predict one case and print it as JSON")
+    _case_arguments(predict)
+    predict.set_defaults(func=_predict)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    code: int = args.func(args)
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

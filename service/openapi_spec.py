@@ -1,0 +1,60 @@
+"""OpenAPI pieces for endpoints that read their body themselves (for speed and CSV)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import FastAPI
+from fastapi.openapi.utils import get_openapi
+from pydantic import BaseModel
+from pydantic.json_schema import models_json_schema
+
+from service.problems import PROBLEM_JSON
+from service.schemas import BatchRequest, Case, Problem
+
+
+def request_body(model: type[BaseModel], csv: bool = False) -> dict[str, Any]:
+    content: dict[str, Any] = {
+        "application/json": {"schema": {"$ref": f"#/components/schemas/{model.__name__}"}}
+    }
+    if csv:
+        content["text/csv"] = {
+            "schema": {"type": "string"},
+            "example": "preset,contact.angle\nmeehan2020,0\nmeehan2020,0.16\n",
+        }
+    return {"requestBody": {"required": True, "content": content}}
+
+
+def problem_responses(*codes: int) -> dict[int | str, dict[str, Any]]:
+    return {
+        code: {"model": Problem, "content": {PROBLEM_JSON: {}}, "description": "Problem"}
+        for code in codes
+    }
+
+
+def install(app: FastAPI) -> None:
+    """Add the self-read request bodies' schemas to the generated components."""
+
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema:
+            return app.openapi_schema
+        spec = get_openapi(
+            title=app.title,
+            version=app.version,
+            description=app.description,
+            routes=app.routes,
+            tags=app.openapi_tags,
+            separate_input_output_schemas=False,
+        )
+        _, defs = models_json_schema(
+            [(Case, "validation"), (BatchRequest, "validation")],
+            ref_template="#/components/schemas/{model}",
+        )
+        schemas = spec.setdefault("components", {}).setdefault("schemas", {})
+        for name, schema in defs.get("$defs", {}).items():
+            schemas.setdefault(name, schema)
+        spec["components"]["schemas"] = dict(sorted(schemas.items()))
+        app.openapi_schema = spec
+        return spec
+
+    app.openapi = openapi  # type: ignore[method-assign]

@@ -1,0 +1,130 @@
+"""RFC 9457 problem details for every error the service answers."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import orjson
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import Response
+from pydantic import ValidationError
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+PROBLEM_JSON = "application/problem+json"
+_TITLES = {
+    400: "Malformed request",
+    404: "Not found",
+    405: "Method not allowed",
+    406: "Not acceptable",
+    413: "Content too large",
+    415: "Unsupported media type",
+    422: "Invalid input",
+    500: "Internal error",
+}
+
+
+class ProblemError(Exception):
+    """An error answered as application/problem+json."""
+
+    def __init__(
+        self,
+        status: int,
+        detail: str,
+        errors: Sequence[dict[str, str]] | None = None,
+        title: str | None = None,
+    ) -> None:
+        super().__init__(detail)
+        self.status = status
+        self.detail = detail
+        self.errors = list(errors) if errors else None
+        self.title = title or _TITLES.get(status, "Error")
+
+
+def problem_body(
+    status: int,
+    detail: str,
+    instance: str | None = None,
+    errors: list[dict[str, str]] | None = None,
+    title: str | None = None,
+) -> dict[str, Any]:
+    body: dict[str, Any] = {
+        "type": "about:blank",
+        "title": title or _TITLES.get(status, "Error"),
+        "status": status,
+        "detail": detail,
+    }
+    if instance is not None:
+        body["instance"] = instance
+    if errors:
+        body["errors"] = errors
+    return body
+
+
+def problem_response(
+    status: int,
+    detail: str,
+    instance: str | None = None,
+    errors: list[dict[str, str]] | None = None,
+    title: str | None = None,
+) -> Response:
+    return Response(
+        orjson.dumps(problem_body(status, detail, instance, errors, title)),
+        status_code=status,
+        media_type=PROBLEM_JSON,
+    )
+
+
+def field_path(loc: Iterable[Any], prefix: Sequence[Any] = ()) -> str:
+    """Dotted path of a validation location, without FastAPI's 'body' head."""
+    parts = [str(p) for p in (*prefix, *loc)]
+    if parts and parts[0] == "body":
+        parts = parts[1:]
+    return ".".join(parts) or "(body)"
+
+
+def from_validation_errors(errors: Sequence[Any], prefix: Sequence[Any] = ()) -> ProblemError:
+    """Map pydantic errors to a problem: 400 for malformed JSON, 413 for a batch over its
+    limit, 422 otherwise, each offending field named by its dotted path."""
+    items = [
+        {
+            "field": field_path(e.get("loc", ()), prefix),
+            "message": e.get("msg", ""),
+            "type": e.get("type", ""),
+        }
+        for e in errors
+    ]
+    kinds = {i["type"] for i in items}
+    if "json_invalid" in kinds or "json_type" in kinds:
+        msg = next(i["message"] for i in items if i["type"] in ("json_invalid", "json_type"))
+        return ProblemError(400, f"The body is not valid JSON: {msg}")
+    first = items[0] if items else {"field": "(body)", "message": "invalid"}
+    return ProblemError(422, f"{first['field']}: {first['message']}", items[:50])
+
+
+def install(app: FastAPI) -> None:
+    """Register the handlers that turn every error into a problem document."""
+
+    @app.exception_handler(ProblemError)
+    async def _problem(request: Request, exc: ProblemError) -> Response:
+        return problem_response(exc.status, exc.detail, request.url.path, exc.errors, exc.title)
+
+    @app.exception_handler(RequestValidationError)
+    async def _request_validation(request: Request, exc: RequestValidationError) -> Response:
+        p = from_validation_errors(exc.errors())
+        return problem_response(p.status, p.detail, request.url.path, p.errors)
+
+    @app.exception_handler(ValidationError)
+    async def _validation(request: Request, exc: ValidationError) -> Response:
+        p = from_validation_errors(exc.errors())
+        return problem_response(p.status, p.detail, request.url.path, p.errors)
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http(request: Request, exc: StarletteHTTPException) -> Response:
+        detail = exc.detail if isinstance(exc.detail, str) else str(exc.detail)
+        return problem_response(exc.status_code, detail, request.url.path)
+
+    @app.exception_handler(Exception)
+    async def _unexpected(request: Request, exc: Exception) -> Response:
+        return problem_response(500, "The service failed on this request.", request.url.path)

@@ -1,0 +1,35 @@
+"""Built-in parameter sets."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter
+
+from domain.parameters import PRESET_DESCRIPTIONS
+from service.cases import preset, preset_cases
+from service.openapi_spec import problem_responses
+from service.schemas import PresetList
+
+router = APIRouter(prefix="/presets", tags=["presets"])
+
+
+@router.get("", operation_id="list_presets", response_model=PresetList)
+async def list_presets() -> dict[str, Any]:
+    """The names of the built-in parameter sets."""
+    return {"presets": [{"name": n, "description": PRESET_DESCRIPTIONS[n]} for n in preset_cases()]}
+
+
+@router.get(
+    "/{name}",
+    operation_id="get_preset",
+    responses=problem_responses(404),
+    response_model=dict[str, Any],
+)
+async def get_preset(name: str) -> dict[str, Any]:
+    """A built-in parameter set, as a case body (SI units)."""
+    return {
+        "name": name,
+        "description": PRESET_DESCRIPTIONS[name],
+        "case": preset(name).model_dump(exclude_none=True),
+    }

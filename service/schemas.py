@@ -1,0 +1,282 @@
+"""Request and response bodies. Field names are a contract; units are SI, in descriptions."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+_PI_2 = math.pi / 2
+
+
+def _num(description: str, **constraints: Any) -> Any:
+    return Field(default=None, description=description, allow_inf_nan=False, **constraints)
+
+
+class _Input(BaseModel):
+    # strict: "74.5" is not a number; forbid: an unknown field is an error, never ignored.
+    model_config = ConfigDict(strict=True, extra="forbid", frozen=True)
+
+
+class Wheel(_Input):
+    """The squealing wheel mode (modal parameters of the axial mode)."""
+
+    mass: float | None = _num("Wheel modal mass m_w [kg].", gt=0)
+    damping: float | None = _num("Wheel modal damping c_w [N·s/m].", ge=0)
+    stiffness: float | None = _num("Wheel modal stiffness k_w [N/m].", gt=0)
+    position: Literal["leading_outer", "leading_inner"] | None = Field(
+        default=None,
+        description="Wheel in the curve: leading_outer (sliding direction d_w = -1) or "
+        "leading_inner (d_w = +1).",
+    )
+    mode_angle: float | None = _num(
+        "Angle q between the wheel mode direction and the contact plane [rad], in [0, π/2]. "
+        "Absent: q equals the contact angle (axial wheel mode).",
+        ge=0,
+        le=_PI_2,
+    )
+
+
+class RailMode(_Input):
+    """Rail modal parameters in one direction."""
+
+    mass: float | None = _num("Rail modal mass [kg].", gt=0)
+    damping: float | None = _num("Rail modal damping [N·s/m].", ge=0)
+    stiffness: float | None = _num("Rail modal stiffness [N/m].", ge=0)
+
+
+class Rail(_Input):
+    """The rail mode: either directly in the contact direction (mass, damping, stiffness) or
+    as vertical and lateral modes, rotated to the contact angle by (A.1)."""
+
+    mass: float | None = _num("Rail modal mass in the contact direction m_r [kg].", gt=0)
+    damping: float | None = _num("Rail modal damping in the contact direction c_r [N·s/m].", ge=0)
+    stiffness: float | None = _num("Rail modal stiffness in the contact direction k_r [N/m].", ge=0)
+    vertical: RailMode | None = Field(default=None, description="Vertical rail mode.")
+    lateral: RailMode | None = Field(default=None, description="Lateral rail mode.")
+
+    @model_validator(mode="after")
+    def _one_form(self) -> Rail:
+        flat = (self.mass, self.damping, self.stiffness) != (None, None, None)
+        if flat and (self.vertical is not None or self.lateral is not None):
+            raise ValueError(
+                "give the rail either as mass/damping/stiffness or as vertical/lateral, not both"
+            )
+        return self
+
+
+class Contact(_Input):
+    """Wheel–rail contact."""
+
+    stiffness: float | None = _num("Hertzian contact stiffness k_H [N/m].", gt=0)
+    normal_load: float | None = _num("Nominal normal load N [N].", gt=0)
+    angle: float | None = _num(
+        "Contact angle θ_c between the lateral direction and the contact plane [rad], in [0, π/2].",
+        ge=0,
+        le=_PI_2,
+    )
+
+
+class Creep(_Input):
+    """de Beer creep curve (5) and, optionally, the bilinear slopes (15)."""
+
+    static_friction: float | None = _num("Static friction coefficient constant μ_s [-].", gt=0)
+    critical_creep: float | None = _num("Critical creep ξ_c [-].", gt=0)
+    contact_parameter: float | None = _num("Contact parameter k_z3 of the de Beer curve [N].", gt=0)
+    slip_slope: float | None = _num(
+        "Bilinear slip-region slope k_z1 [-]. Absent: tuned to the de Beer curve by (35).", gt=0
+    )
+    sliding_slope: float | None = _num(
+        "Bilinear full-sliding slope k_z2 [-] (negative for falling friction). Absent: tuned "
+        "by (35)."
+    )
+
+
+class Operation(_Input):
+    """Curving condition."""
+
+    angle_of_attack: float | None = _num("Angle of attack θ_A [rad], in [0, π/2].", ge=0, le=_PI_2)
+    rolling_speed: float | None = _num("Rolling speed V_0 [m/s].", gt=0)
+
+
+class Acoustics(_Input):
+    """Sound radiation."""
+
+    spl_offset: float | None = _num(
+        "Sound radiation and transmission constant SPL_const of (9) [dB]."
+    )
+
+
+class Case(_Input):
+    """One squeal case. `preset` names a built-in parameter set (GET /presets); the fields
+    given here override it, field by field within each object. Without a preset every field
+    except the optional ones (mode_angle, slip_slope, sliding_slope) is required."""
+
+    preset: str | None = Field(default=None, description="Built-in parameter set to start from.")
+    wheel: Wheel | None = None
+    rail: Rail | None = None
+    contact: Contact | None = None
+    creep: Creep | None = None
+    operation: Operation | None = None
+    acoustics: Acoustics | None = None
+
+
+class BatchRequest(_Input):
+    """Many cases, answered in order."""
+
+    cases: list[Case] = Field(description="The cases, at most the service's batch limit.")
+
+
+# ---------------------------------------------------------------- responses
+
+
+class _Output(BaseModel):
+    model_config = ConfigDict(frozen=True)
+
+
+class CreepState(_Output):
+    friction: float = Field(
+        description="de Beer friction coefficient at the nominal creepage μ(ξ_o) [-]."
+    )
+    nominal_creepage: float = Field(description="ξ_o = θ_A / cos θ_c [-].")
+    slip_slope: float = Field(description="k_z1 used [-].")
+    sliding_slope: float = Field(description="k_z2 used [-].")
+
+
+class ScopeIssue(_Output):
+    code: Literal[
+        "reverse_sliding",
+        "high_spl",
+        "non_proportional_damping",
+        "slip_region",
+        "unbounded",
+        "stiffness_coupling",
+    ]
+    message: str
+
+
+class Scope(_Output):
+    within_creep_model: bool = Field(
+        description="The amplitude is a number inside the bilinear creep model's range."
+    )
+    amplitude_status: Literal["solved", "no_squeal", "slip_region", "unbounded"] = Field(
+        description="Why velocity_amplitude is what it is."
+    )
+    non_proportionality: float | None = Field(
+        description="f_np of (36) [-]; null when infinite (one-way coupling)."
+    )
+    reverse_sliding_limit: float = Field(
+        description="Amplitude at which the creep reaches reverse full sliding [m/s]."
+    )
+    warnings: list[ScopeIssue]
+
+
+Regime = Literal["uncoupled", "viscous_coupling", "stiffness_coupling"]
+Effect = Literal["none", "amplifying", "decaying"]
+
+
+class Prediction(_Output):
+    squeal: bool = Field(description="The dominant mode grows.")
+    spl: float | None = Field(
+        description="Sound pressure level (9) [dB]; null without an amplitude."
+    )
+    velocity_amplitude: float | None = Field(
+        description="Limit-cycle wheel velocity amplitude from (23) [m/s]; 0 without squeal, "
+        "null where the model has no bounded answer (see scope.amplitude_status)."
+    )
+    velocity_amplitude_taylor: float | None = Field(
+        description="Taylor closed form (24) of the amplitude [m/s]."
+    )
+    frequency: float = Field(description="Frequency of the dominant mode [Hz].")
+    growth_rate: float = Field(description="Growth rate σ of the dominant mode (19) [1/s].")
+    mode: int = Field(description="Dominant mode, 1 (wheel branch) or 2.")
+    regime: Regime
+    coupling_effect: Effect
+    modal_damping: float = Field(
+        description="System modal damping c_si of the dominant mode, c_si- under stiffness "
+        "coupling [N·s/m]."
+    )
+    creep: CreepState
+    scope: Scope
+
+
+class BatchResponse(_Output):
+    results: list[Prediction]
+
+
+class UncoupledFrequencies(_Output):
+    wheel: float = Field(description="ω_w/2π including the contact stiffness [Hz].")
+    rail: float = Field(description="ω_r/2π including the contact stiffness [Hz].")
+
+
+class Mode(_Output):
+    index: int = Field(description="Mode number, 1 (wheel branch) or 2, as MODEL.md §3.")
+    frequency: float = Field(description="Re(√λ_i)/2π [Hz].")
+    modal_mass: float = Field(description="Re(m_i) [kg].")
+    modal_damping: float = Field(description="c_si, c_si- under stiffness coupling [N·s/m].")
+    modal_damping_pair: list[float] | None = Field(
+        description="(c_si-, c_si+) under stiffness coupling [N·s/m]; null otherwise."
+    )
+    forcing_factor: float = Field(description="Re(k_Fi) [-].")
+    effective_damping: float = Field(description="c_si + k_Fi k_z k_z3a / V_0 [N·s/m].")
+    growth_rate: float = Field(description="σ_i (19) with c_si [1/s].")
+    growth_rate_pair: list[float] | None = Field(
+        description="σ_i with (c_si-, c_si+) under stiffness coupling: the growing and the "
+        "decaying member of the coupled pair [1/s]; null otherwise."
+    )
+
+
+class Exact(_Output):
+    growth_rates: list[float] = Field(
+        description="Real parts of the linearised system's eigenvalues, by frequency [1/s]."
+    )
+    frequencies: list[float] = Field(description="Damped frequencies |Im s|/2π [Hz].")
+
+
+class Optimum(_Output):
+    mode_angle: float | None = Field(
+        description="q of maximum viscous amplification, ½ atan μ (27) [rad]; null for the "
+        "leading inner wheel, which coupling never amplifies."
+    )
+    coupling_factor: float | None = Field(description="f at that angle [-].")
+    decay_mode_angle: float = Field(description="q of maximum decay (27) [rad].")
+    decay_coupling_factor: float = Field(description="f at that angle [-].")
+    max_stiffness_coupling_damping: float = Field(
+        description="|c_s|max of stiffness coupling at matched modes (30) [N·s/m]."
+    )
+
+
+class Stability(_Output):
+    regime: Regime
+    coupling_effect: Effect
+    discriminant: float = Field(description="D of (25) [rad⁴/s⁴].")
+    coupling_factor: float = Field(description="f(μ, q) = sin q (sin q + d_w μ cos q) [-].")
+    friction: float = Field(description="μ(ξ_o) in the coupling terms [-].")
+    uncoupled_frequencies: UncoupledFrequencies
+    modes: list[Mode]
+    exact: Exact
+    non_proportionality: float | None = Field(description="f_np (36) [-]; null when infinite.")
+    optimum: Optimum
+
+
+class PresetSummary(_Output):
+    name: str
+    description: str
+
+
+class PresetList(_Output):
+    presets: list[PresetSummary]
+
+
+class Problem(_Output):
+    """RFC 9457 problem details."""
+
+    type: str = "about:blank"
+    title: str
+    status: int
+    detail: str
+    instance: str | None = None
+    errors: list[dict[str, str]] | None = Field(
+        default=None, description="Each offending field: {field, message, type}."
+    )

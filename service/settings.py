@@ -1,0 +1,30 @@
+"""Service settings: one pydantic-settings class, read from SQUEAL_* environment variables."""
+
+from __future__ import annotations
+
+import os
+from functools import cache
+from pathlib import Path
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class Settings(BaseSettings):
+    model_config = SettingsConfigDict(env_prefix="SQUEAL_", extra="ignore")
+
+    host: str = Field(default="127.0.0.1", description="Address `squeal serve` binds.")
+    port: int = Field(default=8000, ge=0, le=65535, description="Port `squeal serve` binds.")
+    max_batch_cases: int = Field(default=10_000, ge=1, description="Cases per batch request.")
+    max_body_bytes: int = Field(
+        default=32 * 1024 * 1024, ge=1024, description="Largest accepted request body [bytes]."
+    )
+    data_dir: Path = Field(default=Path("./data"), description="Job store directory.")
+    workers: int = Field(
+        default_factory=lambda: os.cpu_count() or 1, ge=1, description="Simulation workers."
+    )
+
+
+@cache
+def get_settings() -> Settings:
+    return Settings()
