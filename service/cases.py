@@ -91,7 +91,17 @@ def batch_from_json(body: bytes, limit: int) -> SquealCase:
 
 
 def batch_from_csv(body: bytes, limit: int) -> SquealCase:
-    return resolve(parse_csv(body, limit), prefix="cases.")
+    """A CSV body to the domain's arrays, by the fast path when it takes the rows."""
+    rows = csv_rows(body)
+    try:
+        return fastpath.resolve_objects(rows, preset_cases(), limit)
+    except fastpath.IrregularInputError:
+        check_count(len(rows), limit)
+        try:
+            parsed = BATCH_ADAPTER.validate_python({"cases": rows}).cases
+        except ValidationError as exc:
+            raise from_validation_errors(exc.errors()) from None
+        return resolve(parsed, prefix="cases.")
 
 
 def check_count(n: int, limit: int) -> None:
@@ -114,8 +124,9 @@ def _csv_value(column: str, text: str) -> Any:
         return text  # left to the schema, which names the field and says it is not a number
 
 
-def parse_csv(body: bytes, limit: int) -> list[Case]:
-    """One case per row; dotted column names (``wheel.mass``); an empty cell is absent."""
+def csv_rows(body: bytes) -> list[dict[str, Any]]:
+    """One nested case object per row; dotted column names (``wheel.mass``); an empty cell
+    is absent."""
     try:
         text = body.decode("utf-8-sig")
     except UnicodeDecodeError:
@@ -148,11 +159,7 @@ def parse_csv(body: bytes, limit: int) -> list[Case]:
                 raise ProblemError(400, f"CSV column {column!r} clashes with another.")
             node[leaf] = _csv_value(column, cell)
         rows.append(nested)
-    check_count(len(rows), limit)
-    try:
-        return BATCH_ADAPTER.validate_python({"cases": rows}).cases
-    except ValidationError as exc:
-        raise from_validation_errors(exc.errors()) from None
+    return rows
 
 
 def _rail(

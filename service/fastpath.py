@@ -93,6 +93,7 @@ _BUILT: dict[type, Any] = {}
 CaseStruct = _struct(Case, _BUILT)
 BatchStruct = _struct(BatchRequest, _BUILT)
 _CASE_DECODER = msgspec.json.Decoder(CaseStruct)
+_CASE_LIST: Any = list[CaseStruct]  # type: ignore[valid-type]
 _BATCH_DECODER = msgspec.json.Decoder(BatchStruct)
 _SECTIONS = ("wheel", "contact", "creep", "operation", "acoustics")
 _RAIL_FIELDS = ("mass", "damping", "stiffness")
@@ -158,6 +159,18 @@ def resolve_batch(body: bytes, presets: dict[str, Case], limit: int) -> SquealCa
         raise IrregularInputError from None
     check_count(len(cases), limit)
     return _resolve(cases, presets)
+
+
+def resolve_objects(items: list[Any], presets: dict[str, Case], limit: int) -> SquealCase:
+    """Parsed case objects (such as CSV rows) to the batch arrays."""
+    from service.cases import check_count
+
+    check_count(len(items), limit)
+    try:
+        structs = msgspec.convert(items, _CASE_LIST)
+    except msgspec.ValidationError:
+        raise IrregularInputError from None
+    return _resolve(structs, presets)
 
 
 def _resolve(items: list[Any], presets: dict[str, Case]) -> SquealCase:
@@ -237,4 +250,4 @@ def _resolve(items: list[Any], presets: dict[str, Case]) -> SquealCase:
     )
 
 
-__all__ = ["IrregularInputError", "resolve_batch", "resolve_case"]
+__all__ = ["IrregularInputError", "resolve_batch", "resolve_case", "resolve_objects"]

@@ -265,6 +265,12 @@ class PresetSummary(_Output):
     description: str
 
 
+class PresetDetail(_Output):
+    name: str
+    description: str
+    case: Case = Field(description="The parameter set as a case body (SI units).")
+
+
 class PresetList(_Output):
     presets: list[PresetSummary]
 

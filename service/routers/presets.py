@@ -9,7 +9,7 @@ from fastapi import APIRouter
 from domain.parameters import PRESET_DESCRIPTIONS
 from service.cases import preset, preset_cases
 from service.openapi_spec import problem_responses
-from service.schemas import PresetList
+from service.schemas import PresetDetail, PresetList
 
 router = APIRouter(prefix="/presets", tags=["presets"])
 
@@ -24,12 +24,14 @@ async def list_presets() -> dict[str, Any]:
     "/{name}",
     operation_id="get_preset",
     responses=problem_responses(404),
-    response_model=dict[str, Any],
+    response_model=PresetDetail,
+    response_model_exclude_none=True,
 )
 async def get_preset(name: str) -> dict[str, Any]:
     """A built-in parameter set, as a case body (SI units)."""
+    case = preset(name)  # 404 problem for an unknown name
     return {
         "name": name,
         "description": PRESET_DESCRIPTIONS[name],
-        "case": preset(name).model_dump(exclude_none=True),
+        "case": case.model_dump(exclude_none=True),
     }

@@ -1,0 +1,20 @@
+# The squeal service. Build: docker build -t squeal .   Run: docker run -p 8000:8000 squeal
+FROM python:3.11-slim
+
+ENV PYTHONDONTWRITEBYTECODE=1 \
+    PYTHONUNBUFFERED=1 \
+    SQUEAL_HOST=0.0.0.0 \
+    SQUEAL_PORT=8000 \
+    SQUEAL_DATA_DIR=/data
+
+WORKDIR /app
+COPY pyproject.toml README.md ./
+COPY domain ./domain
+COPY service ./service
+RUN pip install --no-cache-dir . && useradd --create-home squeal && mkdir -p /data \
+    && chown squeal /data
+USER squeal
+VOLUME ["/data"]
+EXPOSE 8000
+HEALTHCHECK --interval=30s --timeout=3s CMD python -c "import urllib.request as u; u.urlopen('http://127.0.0.1:8000/health')"
+CMD ["squeal", "serve"]

@@ -1,0 +1,209 @@
+"""Benchmark of the analytical path: domain throughput, /predict latency, /predict/batch.
+
+Run: ``make bench`` (or ``.venv/bin/python bench/predict.py``). Starts a real uvicorn
+(``squeal serve``) on a free loopback port for the HTTP figures and stops it afterwards.
+Prints a Markdown table for the README.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import socket
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import fields
+from pathlib import Path
+
+import httpx
+import numpy as np
+import orjson
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from domain.prediction import SquealCase, predict  # noqa: E402
+from service import cases  # noqa: E402
+from service.runtime import tune_memory_allocator  # noqa: E402
+
+GOALS = {"domain": 1_000_000, "batch": 50_000, "p50_ms": 5.0}
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return (
+        f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}"
+    )
+
+
+def sweep(n: int, seed: int = 0) -> SquealCase:
+    """Table 1 swept over contact angle, angle of attack, wheel, damping and load."""
+    rng = np.random.default_rng(seed)
+    base = cases.resolve([cases.preset("meehan2020")])
+    values = {f.name: np.repeat(getattr(base, f.name), n) for f in fields(base)}
+    values["contact_angle"] = values["mode_angle"] = rng.uniform(0.0, 0.5, n)
+    values["angle_of_attack"] = rng.uniform(0.002, 0.03, n)
+    values["sliding_direction"] = rng.choice([-1.0, 1.0], n)
+    values["rail_vertical_damping"] *= rng.uniform(0.05, 2.0, n)
+    values["normal_load"] *= rng.uniform(0.5, 20.0, n)
+    return SquealCase.from_arrays(**values)
+
+
+def best_time(fn, repeat: int = 7) -> float:  # type: ignore[no-untyped-def]
+    fn()
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def domain_figures() -> dict[str, float]:
+    batch = sweep(100_000)
+    default = 100_000 / best_time(lambda: predict(batch))
+    tuned_ok = tune_memory_allocator()
+    tuned = 100_000 / best_time(lambda: predict(batch))
+    single = 100_000 / best_time(lambda: predict(batch, workers=1))
+    ones = [
+        SquealCase.from_arrays(**{f.name: getattr(batch, f.name)[i : i + 1] for f in fields(batch)})
+        for i in range(2000)
+    ]
+    loop = 2000 / best_time(lambda: [predict(c) for c in ones], repeat=3)
+    return {
+        "default": default,
+        "tuned": tuned,
+        "single_thread": single,
+        "loop": loop,
+        "tuned_ok": float(tuned_ok),
+    }
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def http_figures() -> dict[str, float]:
+    port = free_port()
+    server = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "service.cli",
+            "serve",
+            "--port",
+            str(port),
+            "--log-level",
+            "warning",
+        ],
+        cwd=ROOT,
+    )
+    base = f"http://127.0.0.1:{port}"
+    try:
+        with httpx.Client(base_url=base, timeout=60) as client:
+            deadline = time.monotonic() + 30
+            while True:
+                try:
+                    if client.get("/health").status_code == 200:
+                        break
+                except httpx.TransportError:
+                    pass
+                if time.monotonic() > deadline:
+                    raise RuntimeError("the service did not start")
+                time.sleep(0.1)
+            one = orjson.dumps({"preset": "meehan2020", "contact": {"angle": 0.16}})
+            headers = {"content-type": "application/json"}
+            for _ in range(50):
+                client.post("/predict", content=one, headers=headers)
+            latencies = []
+            for _ in range(1000):
+                t = time.perf_counter()
+                r = client.post("/predict", content=one, headers=headers)
+                latencies.append(time.perf_counter() - t)
+                assert r.status_code == 200
+            latencies.sort()
+            full = cases.merged_case(cases.preset("meehan2020"))
+            rng = np.random.default_rng(1)
+            items = []
+            for angle, attack in zip(
+                rng.uniform(0, 0.5, 10_000), rng.uniform(0.002, 0.03, 10_000), strict=True
+            ):
+                item = orjson.loads(orjson.dumps(full))
+                item["contact"]["angle"] = float(angle)
+                item["operation"]["angle_of_attack"] = float(attack)
+                items.append(item)
+            body = orjson.dumps({"cases": items})
+            text = "preset,contact.angle,operation.angle_of_attack\n" + "".join(
+                f"meehan2020,{i['contact']['angle']!r},{i['operation']['angle_of_attack']!r}\n"
+                for i in items
+            )
+
+            def batch(content: bytes | str, kind: str) -> float:
+                times = []
+                for _ in range(12):
+                    t = time.perf_counter()
+                    r = client.post(
+                        "/predict/batch", content=content, headers={"content-type": kind}
+                    )
+                    times.append(time.perf_counter() - t)
+                    assert r.status_code == 200, r.text[:300]
+                return 10_000 / statistics.median(times[2:])
+
+            return {
+                "p50_ms": 1000 * latencies[len(latencies) // 2],
+                "p99_ms": 1000 * latencies[int(len(latencies) * 0.99)],
+                "batch_json": batch(body, "application/json"),
+                "batch_csv": batch(text, "text/csv"),
+                "body_mb": len(body) / 1e6,
+            }
+    finally:
+        server.terminate()
+        server.wait(10)
+
+
+def main() -> None:
+    d = domain_figures()
+    h = http_figures()
+    ok = lambda good: "yes" if good else "**no**"  # noqa: E731
+    print(f"Machine: {machine()}\n")
+    print("| measure | result | goal | met |")
+    print("|---|---|---|---|")
+    print(
+        f"| domain, 100,000-case batch (service allocator setting) | "
+        f"{d['tuned']:,.0f} cases/s | >= 1,000,000 | {ok(d['tuned'] >= GOALS['domain'])} |"
+    )
+    print(f"| domain, same batch, default glibc allocator | {d['default']:,.0f} cases/s | | |")
+    print(f"| domain, same batch, one thread | {d['single_thread']:,.0f} cases/s | | |")
+    print(
+        f"| domain, per-case loop | {d['loop']:,.0f} cases/s "
+        f"(batch is {d['tuned'] / d['loop']:,.0f}x faster) | | |"
+    )
+    print(
+        f"| `/predict` latency p50 / p99 (1,000 sequential, keep-alive) | "
+        f"{h['p50_ms']:.2f} ms / {h['p99_ms']:.2f} ms | p50 <= 5 ms | "
+        f"{ok(h['p50_ms'] <= GOALS['p50_ms'])} |"
+    )
+    print(
+        f"| `/predict/batch`, 10,000 full JSON cases ({h['body_mb']:.1f} MB) | "
+        f"{h['batch_json']:,.0f} cases/s | >= 50,000 | "
+        f"{ok(h['batch_json'] >= GOALS['batch'])} |"
+    )
+    print(
+        f"| `/predict/batch`, 10,000 CSV rows (preset + 2 columns) | "
+        f"{h['batch_csv']:,.0f} cases/s | | |"
+    )
+
+
+if __name__ == "__main__":
+    main()

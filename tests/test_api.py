@@ -1,0 +1,371 @@
+"""httpx contract tests of the HTTP API, pinned to MODEL.md §8."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from collections.abc import AsyncIterator
+from typing import Any
+
+import httpx
+import numpy as np
+import pytest
+
+from service.main import app
+from service.settings import get_settings
+
+pytestmark = pytest.mark.anyio
+
+
+@pytest.fixture
+async def client() -> AsyncIterator[httpx.AsyncClient]:
+    transport = httpx.ASGITransport(app=app)
+    async with httpx.AsyncClient(transport=transport, base_url="http://test") as c:
+        yield c
+
+
+async def post(client: httpx.AsyncClient, url: str, body: Any, **kw: Any) -> httpx.Response:
+    content = body if isinstance(body, (bytes, str)) else json.dumps(body)
+    headers = {"content-type": "application/json", **kw.pop("headers", {})}
+    return await client.post(url, content=content, headers=headers, **kw)
+
+
+# ------------------------------------------------------------------ contract
+
+
+async def test_predict_table1(client: httpx.AsyncClient) -> None:
+    r = await post(client, "/predict", {"preset": "meehan2020"})
+    assert r.status_code == 200 and r.headers["content-type"] == "application/json"
+    body = r.json()
+    # Source: Table 1 / MODEL.md §8: k_z1 0.380, k_z2 -0.030 (reading 0.3801, -0.0301),
+    # c_s1 = c_w = 103 N·s/m at θ_c = 0.
+    assert body["creep"]["slip_slope"] == pytest.approx(0.3801, abs=5e-5)
+    assert body["creep"]["sliding_slope"] == pytest.approx(-0.0301, abs=5e-5)
+    assert body["modal_damping"] == pytest.approx(103.0)
+    assert body["regime"] == "uncoupled" and body["coupling_effect"] == "none"
+    assert body["squeal"] is True and body["mode"] == 1
+    assert body["spl"] == pytest.approx(20 * math.log10(body["velocity_amplitude"]) + 130)
+    assert body["scope"]["amplitude_status"] == "solved"
+    assert body["scope"]["within_creep_model"] is True
+
+
+async def test_predict_viscous_coupling(client: httpx.AsyncClient) -> None:
+    r = await post(client, "/predict", {"preset": "meehan2020", "contact": {"angle": 0.16}})
+    body = r.json()
+    # Source: paper c_s1 = -490.3, reading -484.7 N·s/m (tolerance 0.1); squeal at 1102 Hz
+    # (tolerance 1 Hz).
+    assert body["modal_damping"] == pytest.approx(-484.7, abs=0.1)
+    assert body["frequency"] == pytest.approx(1102, abs=1.0)
+    assert body["regime"] == "viscous_coupling" and body["coupling_effect"] == "amplifying"
+    base = (await post(client, "/predict", {"preset": "meehan2020"})).json()
+    assert 4.0 < body["spl"] - base["spl"] < 6.0  # "up to about 5 dB"
+
+
+async def test_predict_inner_wheel_suppressed(client: httpx.AsyncClient) -> None:
+    r = await post(
+        client, "/predict", {"preset": "meehan2020-viscous", "wheel": {"position": "leading_inner"}}
+    )
+    body = r.json()
+    assert body["squeal"] is False and body["velocity_amplitude"] == 0.0 and body["spl"] is None
+    assert body["coupling_effect"] == "decaying"
+
+
+async def test_predict_stiffness_case_is_out_of_scope(client: httpx.AsyncClient) -> None:
+    body = (await post(client, "/predict", {"preset": "meehan2020-stiffness"})).json()
+    assert body["regime"] == "stiffness_coupling" and body["squeal"] is True
+    assert body["velocity_amplitude"] is None and body["spl"] is None
+    assert body["scope"]["amplitude_status"] == "unbounded"
+    codes = {w["code"] for w in body["scope"]["warnings"]}
+    assert {"unbounded", "stiffness_coupling"} <= codes
+    # Source: paper c_s1- = -3.05e4, reading -3.04e4 N·s/m; tolerance 0.5 %.
+    assert body["modal_damping"] == pytest.approx(-3.04e4, rel=5e-3)
+
+
+async def test_stability_viscous(client: httpx.AsyncClient) -> None:
+    body = (await post(client, "/stability", {"preset": "meehan2020-viscous"})).json()
+    # Source: Meehan (2020) §3.1: 1097 Hz and 1309 Hz (MODEL.md §8 reading 1097.1, 1308.9).
+    assert body["uncoupled_frequencies"]["wheel"] == pytest.approx(1097.1, abs=0.05)
+    assert body["uncoupled_frequencies"]["rail"] == pytest.approx(1308.9, abs=0.05)
+    assert body["regime"] == "viscous_coupling" and body["discriminant"] > 0
+    assert [m["index"] for m in body["modes"]] == [1, 2]
+    mode1 = body["modes"][0]
+    assert mode1["modal_damping"] == pytest.approx(-484.7, abs=0.1)
+    assert mode1["modal_damping_pair"] is None and mode1["forcing_factor"] == 1.0
+    # The closed-form growth agrees with the exact eigenvalue analysis to 2 %.
+    assert mode1["growth_rate"] == pytest.approx(max(body["exact"]["growth_rates"]), rel=0.02)
+    assert body["exact"]["frequencies"][0] == pytest.approx(mode1["frequency"], rel=1e-3)
+
+
+async def test_stability_stiffness(client: httpx.AsyncClient) -> None:
+    body = (await post(client, "/stability", {"preset": "meehan2020-stiffness"})).json()
+    assert body["regime"] == "stiffness_coupling" and body["discriminant"] < 0
+    mode1 = body["modes"][0]
+    minus, plus = mode1["modal_damping_pair"]
+    assert minus == pytest.approx(-3.04e4, rel=5e-3) and plus > 0
+    assert mode1["modal_damping"] == minus
+    grow, decay = mode1["growth_rate_pair"]
+    exact = sorted(body["exact"]["growth_rates"])
+    assert grow == pytest.approx(exact[1], rel=5e-3)
+    assert decay == pytest.approx(exact[0], rel=0.02)
+    # Source: MODEL.md §8: (30) gives 52.3 kN·s/m (paper 52.4); tolerance 0.5 %.
+    assert body["optimum"]["max_stiffness_coupling_damping"] == pytest.approx(52.3e3, rel=5e-3)
+
+
+async def test_stability_optimum_angle(client: httpx.AsyncClient) -> None:
+    body = (await post(client, "/stability", {"preset": "meehan2020"})).json()
+    # Source: MODEL.md §8: q = ½ atan μ ≈ 9.15° for maximum viscous amplification.
+    assert math.degrees(body["optimum"]["mode_angle"]) == pytest.approx(9.15, abs=0.01)
+    assert body["optimum"]["decay_mode_angle"] == pytest.approx(math.pi / 2)
+    assert body["non_proportionality"] == 0.0
+    inner = (
+        await post(
+            client, "/stability", {"preset": "meehan2020", "wheel": {"position": "leading_inner"}}
+        )
+    ).json()
+    assert inner["optimum"]["mode_angle"] is None
+
+
+async def test_presets(client: httpx.AsyncClient) -> None:
+    listed = (await client.get("/presets")).json()["presets"]
+    names = {p["name"] for p in listed}
+    assert {"meehan2020", "meehan2020-stiffness"} <= names
+    one = (await client.get("/presets/meehan2020-stiffness")).json()
+    rail = one["case"]["rail"]
+    assert rail["vertical"]["mass"] == pytest.approx(57.6 * 1.35)
+    assert rail["lateral"]["damping"] == pytest.approx(1.547e4 * 0.05)
+    table = (await client.get("/presets/meehan2020")).json()["case"]
+    assert table["contact"]["angle"] == 0.0 and table["wheel"]["mass"] == 74.5
+    # A preset body predicts the same as the preset name.
+    by_name = (await post(client, "/predict", {"preset": "meehan2020"})).json()
+    by_body = (await post(client, "/predict", table)).json()
+    assert by_name == by_body
+
+
+async def test_flat_rail_and_mode_angle(client: httpx.AsyncClient) -> None:
+    # A rail in the contact direction equals the rotated one at the same values.
+    rotated = (await post(client, "/stability", {"preset": "meehan2020-viscous"})).json()
+    m_r = 57.6 * math.cos(0.16) ** 2 + 14.4 * math.sin(0.16) ** 2
+    c_r = 2.21e4 * math.cos(0.16) ** 2 + 1.547e4 * math.sin(0.16) ** 2
+    k_r = 2.754e9 * math.cos(0.16) ** 2 + 6.885e8 * math.sin(0.16) ** 2
+    flat = (
+        await post(
+            client,
+            "/stability",
+            {
+                "preset": "meehan2020-viscous",
+                "rail": {"mass": m_r, "damping": c_r, "stiffness": k_r},
+            },
+        )
+    ).json()
+    assert flat["modes"][0]["modal_damping"] == pytest.approx(
+        rotated["modes"][0]["modal_damping"], rel=1e-12
+    )
+    # A non-axial wheel mode at θ_c = 0 (the paper's q = 2.5° case) couples the modes.
+    skew = (
+        await post(
+            client, "/predict", {"preset": "meehan2020", "wheel": {"mode_angle": math.radians(2.5)}}
+        )
+    ).json()
+    assert skew["regime"] == "viscous_coupling" and skew["coupling_effect"] == "amplifying"
+
+
+async def test_batch_json_in_order(client: httpx.AsyncClient) -> None:
+    angles = [0.0, 0.16, 0.05, 0.4]
+    cases = [{"preset": "meehan2020", "contact": {"angle": a}} for a in angles]
+    r = await post(client, "/predict/batch", {"cases": cases})
+    results = r.json()["results"]
+    assert len(results) == 4
+    for angle, result in zip(angles, results, strict=True):
+        single = (
+            await post(client, "/predict", {"preset": "meehan2020", "contact": {"angle": angle}})
+        ).json()
+        assert result == single
+
+
+async def test_batch_mixed_presets_and_full_cases(client: httpx.AsyncClient) -> None:
+    full = (await client.get("/presets/meehan2020")).json()["case"]
+    cases = [
+        full,
+        {"preset": "meehan2020-stiffness"},
+        {**full, "contact": {**full["contact"], "angle": 0.16}},
+    ]
+    results = (await post(client, "/predict/batch", {"cases": cases})).json()["results"]
+    assert [r["regime"] for r in results] == ["uncoupled", "stiffness_coupling", "viscous_coupling"]
+
+
+async def test_batch_csv_both_ways(client: httpx.AsyncClient) -> None:
+    text = "preset,contact.angle,wheel.position\nmeehan2020,0,\nmeehan2020,0.16,leading_inner\n"
+    r = await client.post("/predict/batch", content=text, headers={"content-type": "text/csv"})
+    assert r.status_code == 200 and r.headers["content-type"].startswith("text/csv")
+    rows = list(csv.DictReader(io.StringIO(r.text)))
+    assert [row["regime"] for row in rows] == ["uncoupled", "viscous_coupling"]
+    assert rows[1]["squeal"] == "false" and rows[1]["spl"] == ""
+    # JSON in, CSV out by Accept; CSV in, JSON out by Accept.
+    r = await post(
+        client,
+        "/predict/batch",
+        {"cases": [{"preset": "meehan2020"}]},
+        headers={"accept": "text/csv"},
+    )
+    assert r.headers["content-type"].startswith("text/csv")
+    r = await client.post(
+        "/predict/batch",
+        content=text,
+        headers={"content-type": "text/csv", "accept": "application/json"},
+    )
+    assert r.json()["results"][1]["regime"] == "viscous_coupling"
+
+
+async def test_openapi_operation_ids(client: httpx.AsyncClient) -> None:
+    spec = (await client.get("/openapi.json")).json()
+    ids = {op["operationId"] for path in spec["paths"].values() for op in path.values()}
+    assert {"predict", "predict_batch", "stability", "list_presets", "get_preset"} <= ids
+    assert "Case" in spec["components"]["schemas"]
+
+
+# ------------------------------------------------------------------ bad input
+
+BAD_422 = [
+    ('{"preset":"meehan2020","wheel":{"mass":NaN}}', "wheel.mass"),
+    ('{"preset":"meehan2020","wheel":{"mass":Infinity}}', "wheel.mass"),
+    ('{"preset":"meehan2020","contact":{"normal_load":-Infinity}}', "contact.normal_load"),
+    ('{"preset":"meehan2020","wheel":{"mass":1e400}}', "wheel.mass"),
+    ('{"preset":"meehan2020","wheel":{"mass":0}}', "wheel.mass"),
+    ('{"preset":"meehan2020","wheel":{"mass":-74.5}}', "wheel.mass"),
+    ('{"preset":"meehan2020","wheel":{"stiffness":0}}', "wheel.stiffness"),
+    ('{"preset":"meehan2020","contact":{"stiffness":-1}}', "contact.stiffness"),
+    ('{"preset":"meehan2020","contact":{"normal_load":0}}', "contact.normal_load"),
+    ('{"preset":"meehan2020","operation":{"rolling_speed":0}}', "operation.rolling_speed"),
+    ('{"preset":"meehan2020","wheel":{"damping":-1}}', "wheel.damping"),
+    ('{"preset":"meehan2020","rail":{"vertical":{"damping":-5}}}', "rail.vertical.damping"),
+    ('{"preset":"meehan2020","rail":{"mass":-5,"damping":1,"stiffness":1}}', "rail.mass"),
+    ('{"preset":"meehan2020","contact":{"angle":-0.1}}', "contact.angle"),
+    ('{"preset":"meehan2020","contact":{"angle":1.6}}', "contact.angle"),
+    ('{"preset":"meehan2020","wheel":{"mode_angle":2}}', "wheel.mode_angle"),
+    ('{"preset":"meehan2020","operation":{"angle_of_attack":-0.01}}', "operation.angle_of_attack"),
+    ('{"preset":"meehan2020","wheel":{"mas":74.5}}', "wheel.mas"),
+    ('{"preset":"meehan2020","colour":"red"}', "colour"),
+    ('{"preset":"meehan2020","wheel":{"mass":"74.5"}}', "wheel.mass"),
+    ('{"preset":"meehan2020","wheel":{"mass":true}}', "wheel.mass"),
+    ('{"preset":"meehan2020","wheel":{"position":"leading_middle"}}', "wheel.position"),
+    ('{"preset":"meehan2020","wheel":[1,2]}', "wheel"),
+    ('{"preset":"meehan2020","rail":{"mass":50,"vertical":{"mass":50}}}', "rail"),
+    ('{"wheel":{"mass":74.5}}', "wheel.damping"),
+    ('{"preset":"meehan2020","rail":{"mass":50}}', "rail.damping"),
+    ("[1,2]", "(body)"),
+]
+
+
+@pytest.mark.parametrize("url", ["/predict", "/stability"])
+@pytest.mark.parametrize(("body", "field"), BAD_422)
+async def test_invalid_input_is_a_422_problem(
+    client: httpx.AsyncClient, url: str, body: str, field: str
+) -> None:
+    r = await post(client, url, body)
+    assert r.status_code == 422, r.text
+    assert r.headers["content-type"] == "application/problem+json"
+    problem = r.json()
+    assert problem["status"] == 422 and problem["title"]
+    assert field in [e["field"] for e in problem["errors"]]
+    assert field in problem["detail"]
+
+
+@pytest.mark.parametrize(("body", "field"), BAD_422[:-1])
+async def test_batch_errors_name_the_case(client: httpx.AsyncClient, body: str, field: str) -> None:
+    text = '{"cases":[{"preset":"meehan2020"},' + body + "]}"
+    r = await post(client, "/predict/batch", text)
+    assert r.status_code == 422, r.text
+    assert f"cases.1.{field}" in [e["field"] for e in r.json()["errors"]]
+
+
+async def test_malformed_json_is_400(client: httpx.AsyncClient) -> None:
+    for body in ('{"preset": "meehan2020"', "not json", '{"a":}'):
+        r = await post(client, "/predict", body)
+        assert r.status_code == 400 and r.headers["content-type"] == "application/problem+json"
+        r = await post(client, "/predict/batch", body)
+        assert r.status_code == 400
+
+
+async def test_unknown_preset_is_404(client: httpx.AsyncClient) -> None:
+    for r in (
+        await post(client, "/predict", {"preset": "nope"}),
+        await post(client, "/predict/batch", {"cases": [{"preset": "nope"}]}),
+        await client.get("/presets/nope"),
+    ):
+        assert r.status_code == 404 and r.headers["content-type"] == "application/problem+json"
+        assert "nope" in r.json()["detail"]
+
+
+async def test_batch_over_the_limit_is_413(client: httpx.AsyncClient) -> None:
+    limit = get_settings().max_batch_cases
+    cases = [{"preset": "meehan2020"}] * (limit + 1)
+    r = await post(client, "/predict/batch", {"cases": cases})
+    assert r.status_code == 413 and str(limit) in r.json()["detail"]
+    header = "preset\n" + "meehan2020\n" * (limit + 1)
+    r = await client.post("/predict/batch", content=header, headers={"content-type": "text/csv"})
+    assert r.status_code == 413
+
+
+async def test_body_over_the_size_limit_is_413(
+    client: httpx.AsyncClient, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("SQUEAL_MAX_BODY_BYTES", "2048")
+    get_settings.cache_clear()
+    try:
+        big = {"cases": [{"preset": "meehan2020"}] * 200}
+        r = await post(client, "/predict/batch", big)
+        assert r.status_code == 413
+        # Without Content-Length (chunked upload) the limit holds while streaming.
+
+        async def chunks() -> AsyncIterator[bytes]:
+            data = json.dumps(big).encode()
+            for i in range(0, len(data), 512):
+                yield data[i : i + 512]
+
+        r = await client.post(
+            "/predict/batch", content=chunks(), headers={"content-type": "application/json"}
+        )
+        assert r.status_code == 413
+    finally:
+        monkeypatch.delenv("SQUEAL_MAX_BODY_BYTES")
+        get_settings.cache_clear()
+
+
+async def test_other_bad_requests(client: httpx.AsyncClient) -> None:
+    r = await post(client, "/predict/batch", {"cases": []})
+    assert r.status_code == 422 and r.json()["errors"][0]["field"] == "cases"
+    r = await post(
+        client, "/predict", {"preset": "meehan2020"}, headers={"content-type": "application/xml"}
+    )
+    assert r.status_code == 415
+    r = await client.post(
+        "/predict/batch", content="preset\nmeehan2020,extra\n", headers={"content-type": "text/csv"}
+    )
+    assert r.status_code == 400
+    r = await client.post(
+        "/predict/batch", content="wheel.mass\nheavy\n", headers={"content-type": "text/csv"}
+    )
+    assert r.status_code == 422 and r.json()["errors"][0]["field"] == "cases.0.wheel.mass"
+    r = await client.get("/predict")
+    assert r.status_code == 405 and r.headers["content-type"] == "application/problem+json"
+    r = await client.get("/nowhere")
+    assert r.status_code == 404 and r.headers["content-type"] == "application/problem+json"
+    r = await post(client, "/predict", b"")
+    assert r.status_code == 400
+
+
+async def test_numbers_stay_finite_in_answers(client: httpx.AsyncClient) -> None:
+    # Extreme but valid inputs answer with finite numbers or nulls, never NaN tokens.
+    body = {
+        "preset": "meehan2020",
+        "contact": {"angle": math.pi / 2},
+        "wheel": {"damping": 0},
+        "rail": {"vertical": {"damping": 0}},
+    }
+    for url in ("/predict", "/stability"):
+        r = await post(client, url, body)
+        assert r.status_code == 200
+        assert "NaN" not in r.text and "Infinity" not in r.text
+    assert np.isfinite(r.json()["discriminant"])
