@@ -5,12 +5,14 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
     PYTHONUNBUFFERED=1 \
     SQUEAL_HOST=0.0.0.0 \
     SQUEAL_PORT=8000 \
-    SQUEAL_DATA_DIR=/data
+    SQUEAL_DATA_DIR=/data \
+    NUMBA_CACHE_DIR=/data/numba-cache
 
 WORKDIR /app
 COPY pyproject.toml README.md ./
 COPY domain ./domain
 COPY service ./service
+COPY tools ./tools
 RUN pip install --no-cache-dir . && useradd --create-home squeal && mkdir -p /data \
     && chown squeal /data
 USER squeal

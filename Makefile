@@ -24,8 +24,8 @@ serve: $(VENV)/.runtime
 	$(BIN)/squeal serve --host $(HOST) --port $(PORT)
 
 lint: $(VENV)/.test
-	$(BIN)/ruff check domain service tests bench
-	$(BIN)/ruff format --check domain service tests bench
+	$(BIN)/ruff check domain service tests bench tools
+	$(BIN)/ruff format --check domain service tests bench tools
 
 typecheck: $(VENV)/.test
 	$(BIN)/mypy domain service
@@ -37,6 +37,7 @@ test: lint typecheck unit
 
 bench: $(VENV)/.test
 	$(BIN)/python bench/predict.py
+	$(BIN)/python bench/simulate.py
 
 openapi: $(VENV)/.runtime
 	$(BIN)/python -m service.export_openapi > openapi/openapi.json

@@ -66,16 +66,72 @@ def _predict(args: argparse.Namespace) -> int:
 
 
 def _serve(args: argparse.Namespace) -> int:
+    """The API and the simulation workers: one command, nothing else to start."""
+    import multiprocessing
+
     import uvicorn
 
+    from service.jobs import queue
+
     settings = get_settings()
-    uvicorn.run(
-        "service.main:app",
-        host=args.host or settings.host,
-        port=args.port if args.port is not None else settings.port,
-        log_level=args.log_level,
+    workers = args.workers or settings.workers
+    requeued = queue.recover()
+    if requeued:
+        print(f"squeal: {requeued} queued or interrupted job(s) queued again", file=sys.stderr)
+    consumer = multiprocessing.get_context("fork").Process(
+        target=queue.run_consumer, args=(workers,), name="squeal-workers"
     )
+    consumer.start()
+    try:
+        uvicorn.run(
+            "service.main:app",
+            host=args.host or settings.host,
+            port=args.port if args.port is not None else settings.port,
+            log_level=args.log_level,
+        )
+    finally:
+        consumer.terminate()
+        consumer.join(10)
+        if consumer.is_alive():
+            consumer.kill()
     return 0
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    """Submit a case to a running service, wait for it, print the result."""
+    import time
+
+    import httpx
+
+    case = read_case(args)
+    simulation: dict[str, Any] = dict(case.pop("simulation", {}) or {})
+    for key in ("duration", "initial_velocity", "sample_rate", "max_points"):
+        value = getattr(args, key)
+        if value is not None:
+            simulation[key] = value
+    if simulation:
+        case["simulation"] = simulation
+    with httpx.Client(base_url=args.url, timeout=30) as client:
+        r = client.post("/simulate", json=case)
+        if r.status_code != 202:
+            print(r.text, file=sys.stderr)
+            return 2
+        job = r.json()
+        if args.no_wait:
+            print(job["id"])
+            return 0
+        deadline = time.monotonic() + args.timeout
+        while job["status"] in ("queued", "running"):
+            if time.monotonic() > deadline:
+                print(f"squeal: job {job['id']} still {job['status']}", file=sys.stderr)
+                return 3
+            time.sleep(float(r.headers.get("retry-after", 1)) / 4)
+            r = client.get(f"/simulate/{job['id']}")
+            job = r.json()
+        if not args.history and job.get("result"):
+            job["result"].pop("history", None)
+        print(json.dumps(job, indent=2))
+        return 0 if job["status"] == "succeeded" else 1
 
 
 def _case_arguments(p: argparse.ArgumentParser) -> None:
@@ -95,11 +151,23 @@ def build_parser() -> argparse.ArgumentParser:
     serve = sub.add_parser("serve", help="start the REST service")
     serve.add_argument("--host")
     serve.add_argument("--port", type=int)
+    serve.add_argument("--workers", type=int, help="simulation worker processes")
     serve.add_argument("--log-level", default="info")
     serve.set_defaults(func=_serve)
     predict = sub.add_parser("predict", help="predict one case and print it as JSON")
     _case_arguments(predict)
     predict.set_defaults(func=_predict)
+    simulate = sub.add_parser("simulate", help="run a simulation job on a service and print it")
+    _case_arguments(simulate)
+    simulate.add_argument("--url", default=f"http://{get_settings().host}:{get_settings().port}")
+    simulate.add_argument("--duration", type=float, help="physical time [s]")
+    simulate.add_argument("--initial-velocity", type=float, help="[m/s]")
+    simulate.add_argument("--sample-rate", type=float, help="[Hz]")
+    simulate.add_argument("--max-points", type=int, help="history points")
+    simulate.add_argument("--no-wait", action="store_true", help="print the job id and exit")
+    simulate.add_argument("--history", action="store_true", help="include the history")
+    simulate.add_argument("--timeout", type=float, default=600, help="seconds to wait")
+    simulate.set_defaults(func=_simulate)
     return parser
 
 

@@ -5,11 +5,12 @@ from __future__ import annotations
 from fastapi import FastAPI
 
 from service import openapi_spec, problems, runtime
-from service.routers import predict, presets, stability
+from service.routers import predict, presets, simulate, stability
 
 TAGS = [
     {"name": "predict", "description": "Analytical squeal prediction (Meehan 2020)."},
     {"name": "stability", "description": "Mode coupling regime and modal damping."},
+    {"name": "simulate", "description": "Nonlinear time-domain simulation jobs."},
     {"name": "presets", "description": "Published parameter sets."},
     {"name": "meta", "description": "Service health."},
 ]
@@ -28,6 +29,7 @@ def create_app() -> FastAPI:
     problems.install(app)
     app.include_router(predict.router)
     app.include_router(stability.router)
+    app.include_router(simulate.router)
     app.include_router(presets.router)
 
     @app.get("/health", tags=["meta"], operation_id="health")

@@ -10,7 +10,7 @@ from pydantic import BaseModel
 from pydantic.json_schema import models_json_schema
 
 from service.problems import PROBLEM_JSON
-from service.schemas import BatchRequest, Case, Problem
+from service.schemas import BatchRequest, Case, Problem, SimulationRequest
 
 
 def request_body(model: type[BaseModel], csv: bool = False) -> dict[str, Any]:
@@ -47,7 +47,7 @@ def install(app: FastAPI) -> None:
             separate_input_output_schemas=False,
         )
         _, defs = models_json_schema(
-            [(Case, "validation"), (BatchRequest, "validation")],
+            [(Case, "validation"), (BatchRequest, "validation"), (SimulationRequest, "validation")],
             ref_template="#/components/schemas/{model}",
         )
         schemas = spec.setdefault("components", {}).setdefault("schemas", {})

@@ -128,6 +128,36 @@ class BatchRequest(_Input):
     cases: list[Case] = Field(description="The cases, at most the service's batch limit.")
 
 
+class SimulationSettings(_Input):
+    """Time-domain run settings."""
+
+    duration: float = Field(
+        default=3.0, gt=0, le=60, allow_inf_nan=False, description="Physical time [s]."
+    )
+    initial_velocity: float = Field(
+        default=0.02, allow_inf_nan=False, description="Initial wheel velocity ẏ_w(0) [m/s]."
+    )
+    sample_rate: float | None = Field(
+        default=None,
+        gt=0,
+        allow_inf_nan=False,
+        description="Output sample rate [Hz]; absent: 20 √(k_w/m_w)/2π. At least 8 √(k_w/m_w)/2π "
+        "and at most 2,000,000 samples in all.",
+    )
+    max_points: int = Field(
+        default=4000,
+        ge=2,
+        le=100_000,
+        description="History points returned (min/max-preserving decimation).",
+    )
+
+
+class SimulationRequest(Case):
+    """A case plus the run settings."""
+
+    simulation: SimulationSettings | None = None
+
+
 # ---------------------------------------------------------------- responses
 
 
@@ -286,3 +316,77 @@ class Problem(_Output):
     errors: list[dict[str, str]] | None = Field(
         default=None, description="Each offending field: {field, message, type}."
     )
+
+
+class History(_Output):
+    time: list[float] = Field(description="[s]")
+    wheel_displacement: list[float] = Field(description="y_w [m]")
+    wheel_velocity: list[float] = Field(description="ẏ_w [m/s]")
+    rail_displacement: list[float] = Field(description="y_r [m]")
+    rail_velocity: list[float] = Field(description="ẏ_r [m/s]")
+    normal_force: list[float] = Field(description="Dynamic normal force F_N (3) [N]")
+    friction_force: list[float] = Field(description="Lateral friction force F_f (4) [N]")
+    creepage: list[float] = Field(description="Lateral creepage ξ (6) [-]")
+
+
+class SimulationOutcome(_Output):
+    velocity_amplitude: float | None = Field(
+        description="Half the peak-to-peak wheel velocity over the final settled cycles [m/s]."
+    )
+    spl: float | None = Field(description="(9) of that amplitude [dB].")
+    frequency: float | None = Field(description="Oscillation frequency, final cycles [Hz].")
+    growth_rate: float | None = Field(
+        description="Growth rate of the cycle amplitude in the exponential phase [1/s]."
+    )
+    time_to_steady: float | None = Field(description="Time to 90 % of the steady amplitude [s].")
+    peak_velocity: float | None = Field(description="Largest wheel velocity, final cycles [m/s].")
+    trough_velocity: float | None = Field(
+        description="Smallest wheel velocity, final cycles [m/s]."
+    )
+    min_creepage: float | None = Field(description="Smallest creepage after the first cycle [-].")
+    max_creepage: float | None = Field(description="Largest creepage after the first cycle [-].")
+    reverse_sliding: bool = Field(description="The creepage reached reverse full sliding.")
+    contact_loss: bool = Field(description="N + F_N < 0 at some time.")
+    settled: bool = Field(description="The cycle amplitude varies < 1 % over the final cycles.")
+    sample_rate: float = Field(description="[Hz]")
+    steps: int = Field(description="Accepted integrator steps.")
+    rejected_steps: int = Field(description="Rejected integrator steps.")
+    cpu_time: float = Field(description="Integration wall time [s].")
+    history: History
+
+
+class JobProblem(_Output):
+    type: str
+    title: str
+    status: int
+    detail: str
+
+
+JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
+
+
+class Job(_Output):
+    id: str
+    status: JobStatus
+    progress: float = Field(description="Completed fraction, 0..1.")
+    created_at: str
+    started_at: str | None
+    finished_at: str | None
+    result: SimulationOutcome | None
+    error: JobProblem | None
+
+
+class JobSummary(_Output):
+    id: str
+    status: JobStatus
+    progress: float
+    created_at: str
+    started_at: str | None
+    finished_at: str | None
+
+
+class JobList(_Output):
+    jobs: list[JobSummary]
+    total: int
+    limit: int
+    offset: int

@@ -20,6 +20,11 @@ class Settings(BaseSettings):
         default=32 * 1024 * 1024, ge=1024, description="Largest accepted request body [bytes]."
     )
     data_dir: Path = Field(default=Path("./data"), description="Job store directory.")
+    queue_url: str | None = Field(
+        default=None,
+        description="Huey storage: absent for the embedded SQLite queue in data_dir, or a "
+        "redis:// URL.",
+    )
     workers: int = Field(
         default_factory=lambda: os.cpu_count() or 1, ge=1, description="Simulation workers."
     )

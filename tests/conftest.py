@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import os
+import tempfile
 from typing import Any
+
+# The service's job store and queue live in SQUEAL_DATA_DIR: keep the suite's out of the tree.
+os.environ.setdefault("SQUEAL_DATA_DIR", tempfile.mkdtemp(prefix="squeal-test-"))
 
 import numpy as np
 import pytest

@@ -1,0 +1,248 @@
+"""The job store: status, progress and results of simulation jobs.
+
+A small interface (pygeoapi's job manager in spirit) with one implementation on SQLite, in the
+same database file as Huey's SQLite queue. The store is the source of truth: the queue only
+carries job ids, and a restart rebuilds the queue from the store.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import time
+import uuid
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any, Literal, Protocol
+
+Status = Literal["queued", "running", "succeeded", "failed", "cancelled"]
+FINISHED: tuple[Status, ...] = ("succeeded", "failed", "cancelled")
+
+
+@dataclass(frozen=True)
+class Job:
+    id: str
+    status: Status
+    progress: float
+    created_at: float
+    started_at: float | None
+    finished_at: float | None
+    request: dict[str, Any]
+    result: dict[str, Any] | None
+    error: dict[str, Any] | None
+    cancel_requested: bool
+    attempts: int
+
+
+def iso(timestamp: float | None) -> str | None:
+    if timestamp is None:
+        return None
+    return datetime.fromtimestamp(timestamp, UTC).isoformat(timespec="milliseconds")
+
+
+class JobStore(Protocol):
+    """What the service and the tasks need of a job store."""
+
+    def create(self, request: dict[str, Any]) -> Job: ...
+
+    def get(self, job_id: str) -> Job | None: ...
+
+    def list_jobs(self, limit: int, offset: int) -> tuple[list[Job], int]: ...
+
+    def claim(self, job_id: str) -> Job | None:
+        """queued -> running, atomically; None if the job is not queued any more."""
+
+    def progress(self, job_id: str, fraction: float) -> None: ...
+
+    def finish(
+        self,
+        job_id: str,
+        status: Status,
+        result: dict[str, Any] | None = None,
+        error: dict[str, Any] | None = None,
+    ) -> None: ...
+
+    def cancel(self, job_id: str) -> Job | None:
+        """A queued job ends cancelled now; a running one is asked to stop."""
+
+    def cancel_requested(self, job_id: str) -> bool: ...
+
+    def requeue_interrupted(self) -> list[str]:
+        """Running jobs (their process died) go back to queued; returns all queued ids."""
+
+
+_SCHEMA = """
+create table if not exists jobs (
+    id text primary key,
+    status text not null,
+    progress real not null default 0,
+    created_at real not null,
+    started_at real,
+    finished_at real,
+    request text not null,
+    result text,
+    error text,
+    cancel_requested integer not null default 0,
+    attempts integer not null default 0
+);
+create index if not exists jobs_created on jobs (created_at desc);
+create index if not exists jobs_status on jobs (status);
+"""
+
+
+class SqliteJobStore:
+    """:class:`JobStore` on SQLite (WAL mode, one connection per call: safe across the API's
+    threads and the worker processes)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        with self._connect() as db:
+            db.executescript(_SCHEMA)
+
+    def _connect(self) -> sqlite3.Connection:
+        db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
+        db.execute("pragma journal_mode=wal")
+        db.execute("pragma synchronous=normal")
+        db.row_factory = sqlite3.Row
+        return db
+
+    def _run(self, sql: str, args: tuple[Any, ...] = ()) -> sqlite3.Cursor:
+        db = self._connect()
+        try:
+            return db.execute(sql, args)
+        finally:
+            db.close()
+
+    @staticmethod
+    def _job(row: sqlite3.Row) -> Job:
+        return Job(
+            id=row["id"],
+            status=row["status"],
+            progress=row["progress"],
+            created_at=row["created_at"],
+            started_at=row["started_at"],
+            finished_at=row["finished_at"],
+            request=json.loads(row["request"]),
+            result=json.loads(row["result"]) if row["result"] else None,
+            error=json.loads(row["error"]) if row["error"] else None,
+            cancel_requested=bool(row["cancel_requested"]),
+            attempts=row["attempts"],
+        )
+
+    def create(self, request: dict[str, Any]) -> Job:
+        job_id = uuid.uuid4().hex
+        self._run(
+            "insert into jobs (id, status, created_at, request) values (?, 'queued', ?, ?)",
+            (job_id, time.time(), json.dumps(request)),
+        )
+        job = self.get(job_id)
+        assert job is not None
+        return job
+
+    def get(self, job_id: str) -> Job | None:
+        db = self._connect()
+        try:
+            row = db.execute("select * from jobs where id = ?", (job_id,)).fetchone()
+        finally:
+            db.close()
+        return self._job(row) if row else None
+
+    def list_jobs(self, limit: int, offset: int) -> tuple[list[Job], int]:
+        db = self._connect()
+        try:
+            rows = db.execute(
+                "select * from jobs order by created_at desc, id limit ? offset ?",
+                (limit, offset),
+            ).fetchall()
+            total = db.execute("select count(*) from jobs").fetchone()[0]
+        finally:
+            db.close()
+        return [self._job(r) for r in rows], int(total)
+
+    def claim(self, job_id: str) -> Job | None:
+        cur = self._run(
+            "update jobs set status = 'running', started_at = ?, progress = 0, "
+            "attempts = attempts + 1 where id = ? and status = 'queued' and cancel_requested = 0",
+            (time.time(), job_id),
+        )
+        return self.get(job_id) if cur.rowcount == 1 else None
+
+    def progress(self, job_id: str, fraction: float) -> None:
+        self._run(
+            "update jobs set progress = ? where id = ? and status = 'running'",
+            (min(max(fraction, 0.0), 1.0), job_id),
+        )
+
+    def finish(
+        self,
+        job_id: str,
+        status: Status,
+        result: dict[str, Any] | None = None,
+        error: dict[str, Any] | None = None,
+    ) -> None:
+        self._run(
+            "update jobs set status = ?, finished_at = ?, result = ?, error = ?, "
+            "progress = case when ? = 'succeeded' then 1 else progress end where id = ?",
+            (
+                status,
+                time.time(),
+                json.dumps(result) if result is not None else None,
+                json.dumps(error) if error is not None else None,
+                status,
+                job_id,
+            ),
+        )
+
+    def cancel(self, job_id: str) -> Job | None:
+        now = time.time()
+        db = self._connect()
+        try:
+            db.execute("begin immediate")
+            db.execute(
+                "update jobs set status = 'cancelled', finished_at = ?, "
+                "cancel_requested = 1 where id = ? and status = 'queued'",
+                (now, job_id),
+            )
+            db.execute(
+                "update jobs set cancel_requested = 1 where id = ? and status = 'running'",
+                (job_id,),
+            )
+            db.execute("commit")
+        finally:
+            db.close()
+        return self.get(job_id)
+
+    def cancel_requested(self, job_id: str) -> bool:
+        db = self._connect()
+        try:
+            row = db.execute("select cancel_requested from jobs where id = ?", (job_id,)).fetchone()
+        finally:
+            db.close()
+        return bool(row and row[0])
+
+    def requeue_interrupted(self) -> list[str]:
+        db = self._connect()
+        try:
+            db.execute("begin immediate")
+            # A running job whose cancellation was asked for ends cancelled, not re-run.
+            db.execute(
+                "update jobs set status = 'cancelled', finished_at = ? where "
+                "status = 'running' and cancel_requested = 1",
+                (time.time(),),
+            )
+            db.execute(
+                "update jobs set status = 'queued', started_at = null, progress = 0 "
+                "where status = 'running'"
+            )
+            ids = [
+                r[0]
+                for r in db.execute(
+                    "select id from jobs where status = 'queued' order by created_at, id"
+                )
+            ]
+            db.execute("commit")
+        finally:
+            db.close()
+        return ids

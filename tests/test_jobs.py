@@ -1,0 +1,220 @@
+"""The simulation job lifecycle against a real `squeal serve` (API + Huey workers)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+#: A run long enough to be caught running: the stiffness case for 60 s takes a few seconds.
+LONG = {"preset": "meehan2020-stiffness", "simulation": {"duration": 60, "max_points": 100}}
+SHORT = {"preset": "meehan2020-viscous", "simulation": {"duration": 1.5}}
+
+
+class Server:
+    def __init__(self, data_dir: Path) -> None:
+        self.data_dir = data_dir
+        self.process: subprocess.Popen[bytes] | None = None
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            self.port = s.getsockname()[1]
+        self.url = f"http://127.0.0.1:{self.port}"
+
+    def start(self) -> None:
+        env = {**os.environ, "SQUEAL_DATA_DIR": str(self.data_dir), "SQUEAL_WORKERS": "2"}
+        self.log = open(self.data_dir / f"serve-{time.time_ns()}.log", "wb")  # noqa: SIM115
+        self.process = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "service.cli",
+                "serve",
+                "--port",
+                str(self.port),
+                "--log-level",
+                "warning",
+            ],
+            cwd=ROOT,
+            env=env,
+            stdout=self.log,
+            stderr=subprocess.STDOUT,
+        )
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            try:
+                if httpx.get(f"{self.url}/health", timeout=1).status_code == 200:
+                    return
+            except httpx.TransportError:
+                time.sleep(0.1)
+        raise RuntimeError("squeal serve did not start")
+
+    def stop(self, sig: int = signal.SIGTERM) -> None:
+        if self.process is not None:
+            self.process.send_signal(sig)
+            self.process.wait(30)
+            self.process = None
+            self.log.close()
+
+    def client(self) -> httpx.Client:
+        return httpx.Client(base_url=self.url, timeout=30)
+
+
+@pytest.fixture
+def server(tmp_path: Path) -> Iterator[Server]:
+    s = Server(tmp_path)
+    s.start()
+    yield s
+    s.stop()
+
+
+def processes_of(server: Server) -> list[int]:
+    """Pids whose command line is this server's (the service and every child it forked)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                cmdline = (entry / "cmdline").read_bytes().split(b"\0")
+            except OSError:
+                continue
+            if b"service.cli" in cmdline and str(server.port).encode() in cmdline:
+                found.append(int(entry.name))
+    return found
+
+
+def submit(c: httpx.Client, body: dict[str, Any]) -> dict[str, Any]:
+    r = c.post("/simulate", json=body)
+    assert r.status_code == 202, r.text
+    assert r.headers["location"] == f"/simulate/{r.json()['id']}"
+    assert r.headers["retry-after"] == "1"
+    return r.json()
+
+
+def wait(
+    c: httpx.Client, job_id: str, until: tuple[str, ...], deadline: float = 120
+) -> dict[str, Any]:
+    end = time.monotonic() + deadline
+    while time.monotonic() < end:
+        job = c.get(f"/simulate/{job_id}").json()
+        if job["status"] in until:
+            return job
+        time.sleep(0.05)
+    raise AssertionError(f"job {job_id} not {until} within {deadline} s: {job}")
+
+
+def test_submit_poll_result(server: Server) -> None:
+    with server.client() as c:
+        job = submit(c, SHORT)
+        assert job["status"] == "queued" and job["result"] is None
+        done = wait(c, job["id"], ("succeeded", "failed"))
+        assert done["status"] == "succeeded", done["error"]
+        result = done["result"]
+        assert result["frequency"] == pytest.approx(1102, abs=1.0)
+        assert result["velocity_amplitude"] == pytest.approx(0.2818, rel=1e-3)
+        assert result["settled"] is True and done["progress"] == 1.0
+        history = result["history"]
+        assert 3000 <= len(history["time"]) <= 4000
+        assert set(history) >= {
+            "time",
+            "wheel_velocity",
+            "wheel_displacement",
+            "rail_velocity",
+            "rail_displacement",
+            "normal_force",
+            "friction_force",
+            "creepage",
+        }
+        # The min/max decimation keeps the envelope: the extremes are the run's.
+        assert max(history["wheel_velocity"]) >= result["peak_velocity"] * 0.999
+        listed = c.get("/simulate", params={"limit": 5}).json()
+        assert listed["total"] == 1 and listed["jobs"][0]["id"] == job["id"]
+        assert "result" not in listed["jobs"][0]
+        assert c.get("/simulate/nope").status_code == 404
+
+
+def test_cancel_running_and_queued(server: Server) -> None:
+    with server.client() as c:
+        first, second = submit(c, LONG), submit(c, LONG)
+        third = submit(c, SHORT)  # both workers busy: this one waits in the queue
+        wait(c, first["id"], ("running",))
+        wait(c, second["id"], ("running",))
+        queued = c.delete(f"/simulate/{third['id']}")
+        assert queued.status_code == 202 and queued.json()["status"] == "cancelled"
+        asked = time.monotonic()
+        assert c.delete(f"/simulate/{first['id']}").status_code == 202
+        ended = wait(c, first["id"], ("cancelled", "succeeded", "failed"), deadline=5)
+        assert ended["status"] == "cancelled"
+        assert time.monotonic() - asked < 1.0
+        c.delete(f"/simulate/{second['id']}")
+        wait(c, second["id"], ("cancelled",), deadline=5)
+        time.sleep(1.0)  # a worker is free now: the cancelled queued job must not run
+        never = c.get(f"/simulate/{third['id']}").json()
+        assert never["status"] == "cancelled" and never["started_at"] is None
+        assert c.delete(f"/simulate/{third['id']}").status_code == 409
+
+
+def test_restart_keeps_jobs(server: Server) -> None:
+    with server.client() as c:
+        job = submit(c, SHORT)
+        done = wait(c, job["id"], ("succeeded",))
+    server.stop()
+    server.start()
+    with server.client() as c:
+        again = c.get(f"/simulate/{job['id']}").json()
+    assert again == done
+
+
+def test_kill_9_mid_run_then_restart_completes(server: Server) -> None:
+    with server.client() as c:
+        job = submit(c, {**LONG, "simulation": {"duration": 20, "max_points": 100}})
+        queued = submit(c, SHORT)
+        running = wait(c, job["id"], ("running",))
+        assert running["started_at"] is not None
+        time.sleep(0.5)
+    server.stop(signal.SIGKILL)
+    time.sleep(0.5)  # the workers die with their parent (PR_SET_PDEATHSIG)
+    assert not processes_of(server), "a worker outlived the killed service"
+    server.start()
+    with server.client() as c:
+        done = wait(c, job["id"], ("succeeded", "failed"), deadline=180)
+        assert done["status"] == "succeeded", done["error"]
+        assert done["result"]["velocity_amplitude"] == pytest.approx(0.39, rel=0.05)
+        other = wait(c, queued["id"], ("succeeded", "failed"), deadline=60)
+        assert other["status"] == "succeeded"
+
+
+def test_stop_leaves_no_process(server: Server) -> None:
+    assert len(processes_of(server)) >= 4  # API, consumer, scheduler, 2 workers
+    server.stop()
+    time.sleep(0.5)
+    assert not processes_of(server)
+    server.start()
+
+
+def test_cli_simulate(
+    server: Server, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import io
+    import json
+
+    from service.cli import main
+
+    monkeypatch.setattr("sys.stdin", io.StringIO(""))
+    args = ["simulate", "--preset", "meehan2020-viscous", "--url", server.url, "--duration", "0.5"]
+    assert main(args) == 0
+    job = json.loads(capsys.readouterr().out)
+    assert job["status"] == "succeeded" and "history" not in job["result"]
+    assert job["result"]["frequency"] == pytest.approx(1102, abs=1.0)
+    assert main([*args, "--no-wait"]) == 0
+    job_id = capsys.readouterr().out.strip()
+    with server.client() as c:
+        assert wait(c, job_id, ("succeeded",))["id"] == job_id
