@@ -50,7 +50,6 @@ from domain._squeal_ode import (
     rhs,
 )
 from domain.amplitude import sound_pressure_level
-from domain.creep import de_beer_friction
 from domain.prediction import SquealCase
 
 Array = NDArray[np.float64]
@@ -388,7 +387,7 @@ def simulate_batch(
     case: SquealCase,
     duration: float = 3.0,
     initial_velocity: float = 0.02,
-    sample_rate: float | ArrayLike_ | None = None,
+    sample_rate: float | Array | None = None,
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
     chunk: float = DEFAULT_CHUNK,
@@ -453,9 +452,6 @@ def simulate_batch(
         )
         for i in range(n)
     ]
-
-
-ArrayLike_ = NDArray[np.float64]
 
 
 def measure_history(
@@ -602,7 +598,6 @@ def _growth_rate(times: Array, amplitude: Array, steady: float, period: float) -
 __all__ = [
     "CHANNELS",
     "SimulationResult",
-    "de_beer_friction",
     "default_sample_rate",
     "kernel_parameters",
     "measure_history",

@@ -18,6 +18,7 @@ from service import fastpath
 from service.problems import ProblemError, from_validation_errors
 from service.schemas import BatchRequest, Case, Rail, RailMode
 
+FloatArray = np.ndarray[Any, np.dtype[np.float64]]
 CASE_ADAPTER: TypeAdapter[Case] = TypeAdapter(Case)
 BATCH_ADAPTER: TypeAdapter[BatchRequest] = TypeAdapter(BatchRequest)
 
@@ -238,19 +239,27 @@ def resolve(cases: Sequence[Case], prefix: str = "") -> SquealCase:
     if errors:
         raise ProblemError(422, f"{errors[0]['field']}: {errors[0]['message']}", errors[:50])
 
-    def arr(obj: str, f: str) -> np.ndarray[Any, np.dtype[np.float64]]:
-        return np.array([math.nan if v is None else v for v in columns[(obj, f)]], dtype=float)
+    values = {
+        f"{obj}.{f}": np.array([math.nan if v is None else v for v in col], dtype=float)
+        for (obj, f), col in columns.items()
+        if f != "position"
+    }
+    values["wheel.position"] = np.array(
+        [-1.0 if p == "leading_outer" else 1.0 for p in columns[("wheel", "position")]]
+    )
+    return squeal_case(values, np.array(rails, dtype=float).reshape(n, 6))
 
-    contact_angle = arr("contact", "angle")
-    mode_angle = arr("wheel", "mode_angle")
-    rail = np.array(rails, dtype=float).reshape(n, 6)
+
+def squeal_case(columns: dict[str, FloatArray], rail: FloatArray) -> SquealCase:
+    """The domain batch from resolved columns named ``object.field`` (``wheel.position`` as
+    d_w) and the rail rows (vertical m, c, k, lateral m, c, k); both parse paths end here."""
+    contact_angle = columns["contact.angle"]
+    mode_angle = columns["wheel.mode_angle"]
     return SquealCase.from_arrays(
-        wheel_mass=arr("wheel", "mass"),
-        wheel_damping=arr("wheel", "damping"),
-        wheel_stiffness=arr("wheel", "stiffness"),
-        sliding_direction=np.array(
-            [-1.0 if p == "leading_outer" else 1.0 for p in columns[("wheel", "position")]]
-        ),
+        wheel_mass=columns["wheel.mass"],
+        wheel_damping=columns["wheel.damping"],
+        wheel_stiffness=columns["wheel.stiffness"],
+        sliding_direction=columns["wheel.position"],
         mode_angle=np.where(np.isnan(mode_angle), contact_angle, mode_angle),
         rail_vertical_mass=rail[:, 0],
         rail_vertical_damping=rail[:, 1],
@@ -258,17 +267,17 @@ def resolve(cases: Sequence[Case], prefix: str = "") -> SquealCase:
         rail_lateral_mass=rail[:, 3],
         rail_lateral_damping=rail[:, 4],
         rail_lateral_stiffness=rail[:, 5],
-        contact_stiffness=arr("contact", "stiffness"),
-        normal_load=arr("contact", "normal_load"),
+        contact_stiffness=columns["contact.stiffness"],
+        normal_load=columns["contact.normal_load"],
         contact_angle=contact_angle,
-        static_friction=arr("creep", "static_friction"),
-        critical_creep=arr("creep", "critical_creep"),
-        contact_parameter=arr("creep", "contact_parameter"),
-        slip_slope=arr("creep", "slip_slope"),
-        sliding_slope=arr("creep", "sliding_slope"),
-        angle_of_attack=arr("operation", "angle_of_attack"),
-        rolling_speed=arr("operation", "rolling_speed"),
-        spl_offset=arr("acoustics", "spl_offset"),
+        static_friction=columns["creep.static_friction"],
+        critical_creep=columns["creep.critical_creep"],
+        contact_parameter=columns["creep.contact_parameter"],
+        slip_slope=columns["creep.slip_slope"],
+        sliding_slope=columns["creep.sliding_slope"],
+        angle_of_attack=columns["operation.angle_of_attack"],
+        rolling_speed=columns["operation.rolling_speed"],
+        spl_offset=columns["acoustics.spl_offset"],
     )
 
 

@@ -222,32 +222,9 @@ def _resolve(items: list[Any], presets: dict[str, Case]) -> SquealCase:
     if any(None in row for row in rail_rows):
         raise IrregularInputError
     rail = np.array(rail_rows, dtype=float).reshape(len(items), 6)
-    contact_angle = columns["contact.angle"]
-    mode_angle = columns["wheel.mode_angle"]
-    return SquealCase.from_arrays(
-        wheel_mass=columns["wheel.mass"],
-        wheel_damping=columns["wheel.damping"],
-        wheel_stiffness=columns["wheel.stiffness"],
-        sliding_direction=columns["wheel.position"],
-        mode_angle=np.where(np.isnan(mode_angle), contact_angle, mode_angle),
-        rail_vertical_mass=rail[:, 0],
-        rail_vertical_damping=rail[:, 1],
-        rail_vertical_stiffness=rail[:, 2],
-        rail_lateral_mass=rail[:, 3],
-        rail_lateral_damping=rail[:, 4],
-        rail_lateral_stiffness=rail[:, 5],
-        contact_stiffness=columns["contact.stiffness"],
-        normal_load=columns["contact.normal_load"],
-        contact_angle=contact_angle,
-        static_friction=columns["creep.static_friction"],
-        critical_creep=columns["creep.critical_creep"],
-        contact_parameter=columns["creep.contact_parameter"],
-        slip_slope=columns["creep.slip_slope"],
-        sliding_slope=columns["creep.sliding_slope"],
-        angle_of_attack=columns["operation.angle_of_attack"],
-        rolling_speed=columns["operation.rolling_speed"],
-        spl_offset=columns["acoustics.spl_offset"],
-    )
+    from service.cases import squeal_case
+
+    return squeal_case(columns, rail)
 
 
 __all__ = ["IrregularInputError", "resolve_batch", "resolve_case", "resolve_objects"]

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import AsyncIterator
 from typing import Any
+
+import httpx
 
 # The service's job store and queue live in SQUEAL_DATA_DIR: keep the suite's out of the tree.
 os.environ.setdefault("SQUEAL_DATA_DIR", tempfile.mkdtemp(prefix="squeal-test-"))
@@ -97,3 +100,13 @@ def random_cases(rng: np.random.Generator, n: int) -> SquealCase:
 @pytest.fixture
 def anyio_backend() -> str:
     return "asyncio"
+
+
+@pytest.fixture
+async def client() -> AsyncIterator[httpx.AsyncClient]:
+    """httpx against the ASGI app in process."""
+    from service.main import app
+
+    transport = httpx.ASGITransport(app=app)
+    async with httpx.AsyncClient(transport=transport, base_url="http://test") as c:
+        yield c

@@ -13,17 +13,9 @@ import httpx
 import numpy as np
 import pytest
 
-from service.main import app
 from service.settings import get_settings
 
 pytestmark = pytest.mark.anyio
-
-
-@pytest.fixture
-async def client() -> AsyncIterator[httpx.AsyncClient]:
-    transport = httpx.ASGITransport(app=app)
-    async with httpx.AsyncClient(transport=transport, base_url="http://test") as c:
-        yield c
 
 
 async def post(client: httpx.AsyncClient, url: str, body: Any, **kw: Any) -> httpx.Response:

@@ -7,6 +7,7 @@ import pytest
 from conftest import stiffness_case, table1
 from scipy.integrate import solve_ivp
 
+from domain._squeal_ode import friction as _friction
 from domain.creep import de_beer_friction
 from domain.prediction import SquealCase, predict
 from domain.simulation import (
@@ -17,7 +18,6 @@ from domain.simulation import (
     simulate,
     simulate_batch,
 )
-from domain.simulation import friction as _friction
 
 
 def reference(case: SquealCase, duration: float):  # type: ignore[no-untyped-def]
