@@ -11,6 +11,8 @@ import json
 import sqlite3
 import time
 import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -98,7 +100,7 @@ class SqliteJobStore:
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        with self._connect() as db:
+        with self._db() as db:
             db.executescript(_SCHEMA)
 
     def _connect(self) -> sqlite3.Connection:
@@ -108,12 +110,18 @@ class SqliteJobStore:
         db.row_factory = sqlite3.Row
         return db
 
-    def _run(self, sql: str, args: tuple[Any, ...] = ()) -> sqlite3.Cursor:
+    @contextmanager
+    def _db(self) -> Iterator[sqlite3.Connection]:
+        """A connection for one operation, closed after it (autocommit mode)."""
         db = self._connect()
         try:
-            return db.execute(sql, args)
+            yield db
         finally:
             db.close()
+
+    def _run(self, sql: str, args: tuple[Any, ...] = ()) -> sqlite3.Cursor:
+        with self._db() as db:
+            return db.execute(sql, args)
 
     @staticmethod
     def _job(row: sqlite3.Row) -> Job:
@@ -142,23 +150,17 @@ class SqliteJobStore:
         return job
 
     def get(self, job_id: str) -> Job | None:
-        db = self._connect()
-        try:
+        with self._db() as db:
             row = db.execute("select * from jobs where id = ?", (job_id,)).fetchone()
-        finally:
-            db.close()
         return self._job(row) if row else None
 
     def list_jobs(self, limit: int, offset: int) -> tuple[list[Job], int]:
-        db = self._connect()
-        try:
+        with self._db() as db:
             rows = db.execute(
                 "select * from jobs order by created_at desc, id limit ? offset ?",
                 (limit, offset),
             ).fetchall()
             total = db.execute("select count(*) from jobs").fetchone()[0]
-        finally:
-            db.close()
         return [self._job(r) for r in rows], int(total)
 
     def claim(self, job_id: str) -> Job | None:
@@ -197,8 +199,7 @@ class SqliteJobStore:
 
     def cancel(self, job_id: str) -> Job | None:
         now = time.time()
-        db = self._connect()
-        try:
+        with self._db() as db:
             db.execute("begin immediate")
             db.execute(
                 "update jobs set status = 'cancelled', finished_at = ?, "
@@ -210,21 +211,15 @@ class SqliteJobStore:
                 (job_id,),
             )
             db.execute("commit")
-        finally:
-            db.close()
         return self.get(job_id)
 
     def cancel_requested(self, job_id: str) -> bool:
-        db = self._connect()
-        try:
+        with self._db() as db:
             row = db.execute("select cancel_requested from jobs where id = ?", (job_id,)).fetchone()
-        finally:
-            db.close()
         return bool(row and row[0])
 
     def requeue_interrupted(self) -> list[str]:
-        db = self._connect()
-        try:
+        with self._db() as db:
             db.execute("begin immediate")
             # A running job whose cancellation was asked for ends cancelled, not re-run.
             db.execute(
@@ -243,6 +238,4 @@ class SqliteJobStore:
                 )
             ]
             db.execute("commit")
-        finally:
-            db.close()
         return ids
