@@ -6,57 +6,28 @@ import csv
 import io
 import math
 from collections.abc import Sequence
-from functools import cache
 from typing import Any
 
 import numpy as np
 from pydantic import TypeAdapter, ValidationError
 
-from domain.parameters import PRESETS
 from domain.prediction import SquealCase
 from service import fastpath
+from service.columns import (
+    CASE_ADAPTER,
+    LEAVES,
+    RAIL_FIELDS,
+    check_count,
+    preset,
+    preset_cases,
+    squeal_case,
+)
 from service.problems import ProblemError, from_validation_errors
 from service.schemas import BatchRequest, Case, Rail, RailMode
 
-FloatArray = np.ndarray[Any, np.dtype[np.float64]]
-CASE_ADAPTER: TypeAdapter[Case] = TypeAdapter(Case)
 BATCH_ADAPTER: TypeAdapter[BatchRequest] = TypeAdapter(BatchRequest)
 
-#: (object, field, required) of every scalar leaf but the rail's.
-LEAVES: tuple[tuple[str, str, bool], ...] = (
-    ("wheel", "mass", True),
-    ("wheel", "damping", True),
-    ("wheel", "stiffness", True),
-    ("wheel", "position", True),
-    ("wheel", "mode_angle", False),
-    ("contact", "stiffness", True),
-    ("contact", "normal_load", True),
-    ("contact", "angle", True),
-    ("creep", "static_friction", True),
-    ("creep", "critical_creep", True),
-    ("creep", "contact_parameter", True),
-    ("creep", "slip_slope", False),
-    ("creep", "sliding_slope", False),
-    ("operation", "angle_of_attack", True),
-    ("operation", "rolling_speed", True),
-    ("acoustics", "spl_offset", True),
-)
-RAIL_FIELDS = ("mass", "damping", "stiffness")
 _EMPTY = Case()
-
-
-@cache
-def preset_cases() -> dict[str, Case]:
-    """The built-in parameter sets, validated through the same schema as requests."""
-    return {name: CASE_ADAPTER.validate_python(values) for name, values in PRESETS.items()}
-
-
-def preset(name: str) -> Case:
-    try:
-        return preset_cases()[name]
-    except KeyError:
-        known = ", ".join(sorted(preset_cases()))
-        raise ProblemError(404, f"Unknown preset {name!r}; known presets: {known}.") from None
 
 
 def parse_case(body: bytes) -> Case:
@@ -78,7 +49,7 @@ def parse_batch(body: bytes, limit: int) -> list[Case]:
 def case_from_json(body: bytes) -> SquealCase:
     """One case body to the domain's arrays: the fast path, else the schema's verdict."""
     try:
-        return fastpath.resolve_case(body, preset_cases())
+        return fastpath.resolve_case(body)
     except fastpath.IrregularInputError:
         return resolve([parse_case(body)])
 
@@ -86,7 +57,7 @@ def case_from_json(body: bytes) -> SquealCase:
 def batch_from_json(body: bytes, limit: int) -> SquealCase:
     """A batch body ``{cases: [...]}`` to the domain's arrays."""
     try:
-        return fastpath.resolve_batch(body, preset_cases(), limit)
+        return fastpath.resolve_batch(body, limit)
     except fastpath.IrregularInputError:
         return resolve(parse_batch(body, limit), prefix="cases.")
 
@@ -95,7 +66,7 @@ def batch_from_csv(body: bytes, limit: int) -> SquealCase:
     """A CSV body to the domain's arrays, by the fast path when it takes the rows."""
     rows = csv_rows(body)
     try:
-        return fastpath.resolve_objects(rows, preset_cases(), limit)
+        return fastpath.resolve_objects(rows, limit)
     except fastpath.IrregularInputError:
         check_count(len(rows), limit)
         try:
@@ -103,17 +74,6 @@ def batch_from_csv(body: bytes, limit: int) -> SquealCase:
         except ValidationError as exc:
             raise from_validation_errors(exc.errors()) from None
         return resolve(parsed, prefix="cases.")
-
-
-def check_count(n: int, limit: int) -> None:
-    if n > limit:
-        raise ProblemError(413, f"cases: {n} cases exceed the limit of {limit} per request.")
-    if n == 0:
-        raise ProblemError(
-            422,
-            "cases: at least one case is required.",
-            [{"field": "cases", "message": "empty", "type": "too_short"}],
-        )
 
 
 def _csv_value(column: str, text: str) -> Any:
@@ -250,37 +210,6 @@ def resolve(cases: Sequence[Case], prefix: str = "") -> SquealCase:
     return squeal_case(values, np.array(rails, dtype=float).reshape(n, 6))
 
 
-def squeal_case(columns: dict[str, FloatArray], rail: FloatArray) -> SquealCase:
-    """The domain batch from resolved columns named ``object.field`` (``wheel.position`` as
-    d_w) and the rail rows (vertical m, c, k, lateral m, c, k); both parse paths end here."""
-    contact_angle = columns["contact.angle"]
-    mode_angle = columns["wheel.mode_angle"]
-    return SquealCase.from_arrays(
-        wheel_mass=columns["wheel.mass"],
-        wheel_damping=columns["wheel.damping"],
-        wheel_stiffness=columns["wheel.stiffness"],
-        sliding_direction=columns["wheel.position"],
-        mode_angle=np.where(np.isnan(mode_angle), contact_angle, mode_angle),
-        rail_vertical_mass=rail[:, 0],
-        rail_vertical_damping=rail[:, 1],
-        rail_vertical_stiffness=rail[:, 2],
-        rail_lateral_mass=rail[:, 3],
-        rail_lateral_damping=rail[:, 4],
-        rail_lateral_stiffness=rail[:, 5],
-        contact_stiffness=columns["contact.stiffness"],
-        normal_load=columns["contact.normal_load"],
-        contact_angle=contact_angle,
-        static_friction=columns["creep.static_friction"],
-        critical_creep=columns["creep.critical_creep"],
-        contact_parameter=columns["creep.contact_parameter"],
-        slip_slope=columns["creep.slip_slope"],
-        sliding_slope=columns["creep.sliding_slope"],
-        angle_of_attack=columns["operation.angle_of_attack"],
-        rolling_speed=columns["operation.rolling_speed"],
-        spl_offset=columns["acoustics.spl_offset"],
-    )
-
-
 def merged_case(case: Case) -> dict[str, Any]:
     """The case with its preset applied, as a plain nested dict (for the CLI and jobs)."""
     base = preset(case.preset).model_dump(exclude_none=True) if case.preset else {}
@@ -302,3 +231,14 @@ def merged_case(case: Case) -> dict[str, Any]:
             base[key] = value
     base.pop("preset", None)
     return base
+
+
+__all__ = [
+    "CASE_ADAPTER",
+    "LEAVES",
+    "RAIL_FIELDS",
+    "check_count",
+    "preset",
+    "preset_cases",
+    "squeal_case",
+]

@@ -22,9 +22,15 @@ import numpy as np
 from pydantic import BaseModel
 
 from domain.prediction import SquealCase
+from service.columns import (
+    LEAVES,
+    RAIL_FIELDS,
+    FloatArray,
+    check_count,
+    preset_cases,
+    squeal_case,
+)
 from service.schemas import BatchRequest, Case, RailMode
-
-FloatArray = np.ndarray[Any, np.dtype[np.float64]]
 
 
 class IrregularInputError(Exception):
@@ -96,7 +102,7 @@ _CASE_DECODER = msgspec.json.Decoder(CaseStruct)
 _CASE_LIST: Any = list[CaseStruct]  # type: ignore[valid-type]
 _BATCH_DECODER = msgspec.json.Decoder(BatchStruct)
 _SECTIONS = ("wheel", "contact", "creep", "operation", "acoustics")
-_RAIL_FIELDS = ("mass", "damping", "stiffness")
+
 _EMPTY = {
     name: _BUILT[get_args(Case.model_fields[name].annotation)[0]]() for name in (*_SECTIONS, "rail")
 }
@@ -105,8 +111,6 @@ _RAIL_MODE_EMPTY = _BUILT[RailMode]()
 
 @cache
 def _required() -> dict[str, tuple[str, ...]]:
-    from service.cases import LEAVES
-
     return {obj: tuple(f for o, f, req in LEAVES if o == obj and req) for obj in _SECTIONS}
 
 
@@ -126,55 +130,49 @@ def _rail_tuple(rail: Any, base: Any) -> tuple[Any, ...]:
     for direction in ("vertical", "lateral"):
         given = getattr(rail, direction) or _RAIL_MODE_EMPTY
         fallback = (getattr(base, direction) if base is not None else None) or _RAIL_MODE_EMPTY
-        for f in _RAIL_FIELDS:
+        for f in RAIL_FIELDS:
             v = getattr(given, f)
             out.append(getattr(fallback, f) if v is None else v)
     return tuple(out)
 
 
 @cache
-def _preset_structs(names: tuple[str, ...]) -> dict[str, Any]:
-    from service.cases import preset_cases
-
+def _preset_structs() -> dict[str, Any]:
     return {
         n: msgspec.convert(preset_cases()[n].model_dump(exclude_none=True), CaseStruct)
-        for n in names
+        for n in preset_cases()
     }
 
 
-def resolve_case(body: bytes, presets: dict[str, Case]) -> SquealCase:
+def resolve_case(body: bytes) -> SquealCase:
     try:
         case = _CASE_DECODER.decode(body)
     except (msgspec.DecodeError, msgspec.ValidationError):
         raise IrregularInputError from None
-    return _resolve([case], presets)
+    return _resolve([case])
 
 
-def resolve_batch(body: bytes, presets: dict[str, Case], limit: int) -> SquealCase:
-    from service.cases import check_count
-
+def resolve_batch(body: bytes, limit: int) -> SquealCase:
     try:
         cases = _BATCH_DECODER.decode(body).cases
     except (msgspec.DecodeError, msgspec.ValidationError):
         raise IrregularInputError from None
     check_count(len(cases), limit)
-    return _resolve(cases, presets)
+    return _resolve(cases)
 
 
-def resolve_objects(items: list[Any], presets: dict[str, Case], limit: int) -> SquealCase:
+def resolve_objects(items: list[Any], limit: int) -> SquealCase:
     """Parsed case objects (such as CSV rows) to the batch arrays."""
-    from service.cases import check_count
-
     check_count(len(items), limit)
     try:
         structs = msgspec.convert(items, _CASE_LIST)
     except msgspec.ValidationError:
         raise IrregularInputError from None
-    return _resolve(structs, presets)
+    return _resolve(structs)
 
 
-def _resolve(items: list[Any], presets: dict[str, Case]) -> SquealCase:
-    known = _preset_structs(tuple(sorted(presets)))
+def _resolve(items: list[Any]) -> SquealCase:
+    known = _preset_structs()
     names = [c.preset for c in items]
     distinct = set(names)
     if not distinct <= {None, *known}:
@@ -222,8 +220,6 @@ def _resolve(items: list[Any], presets: dict[str, Case]) -> SquealCase:
     if any(None in row for row in rail_rows):
         raise IrregularInputError
     rail = np.array(rail_rows, dtype=float).reshape(len(items), 6)
-    from service.cases import squeal_case
-
     return squeal_case(columns, rail)
 
 

@@ -73,7 +73,7 @@ def test_fast_path_never_accepts_what_the_schema_rejects(items: list[dict[str, A
     body = orjson.dumps({"cases": items})
     slow = _slow(body)
     try:
-        fast = fastpath.resolve_batch(body, cases.preset_cases(), 10_000)
+        fast = fastpath.resolve_batch(body, 10_000)
     except fastpath.IrregularInputError:
         return
     except ProblemError as exc:
@@ -92,7 +92,7 @@ def test_fast_path_takes_the_common_bodies() -> None:
         [{"preset": "meehan2020"}, {"preset": "meehan2020-stiffness"}, full],
     ):
         body = orjson.dumps({"cases": items})
-        fast = fastpath.resolve_batch(body, cases.preset_cases(), 10_000)
+        fast = fastpath.resolve_batch(body, 10_000)
         slow = _slow(body)
         for f in fields(fast):
             np.testing.assert_array_equal(getattr(fast, f.name), getattr(slow, f.name))
