@@ -250,9 +250,19 @@ def kernel_parameters(case: SquealCase) -> Array:
     return p
 
 
+#: Default output rate in samples per period of the bare wheel mode (the paper's, §3).
+SAMPLES_PER_PERIOD = 20
+
+
+def wheel_frequency(case: SquealCase) -> Array:
+    """Natural frequency of the bare wheel mode, √(k_w/m_w)/2π [Hz]."""
+    result: Array = np.sqrt(case.wheel_stiffness / case.wheel_mass) / (2 * np.pi)
+    return result
+
+
 def default_sample_rate(case: SquealCase) -> Array:
-    """20 samples per period of the bare wheel mode, 20 √(k_w/m_w)/2π [Hz] (the paper's)."""
-    result: Array = 20.0 * np.sqrt(case.wheel_stiffness / case.wheel_mass) / (2 * np.pi)
+    """:data:`SAMPLES_PER_PERIOD` samples per period of the bare wheel mode [Hz]."""
+    result: Array = SAMPLES_PER_PERIOD * wheel_frequency(case)
     return result
 
 
@@ -597,10 +607,12 @@ def _growth_rate(times: Array, amplitude: Array, steady: float, period: float) -
 
 __all__ = [
     "CHANNELS",
+    "SAMPLES_PER_PERIOD",
     "SimulationResult",
     "default_sample_rate",
     "kernel_parameters",
     "measure_history",
     "simulate",
     "simulate_batch",
+    "wheel_frequency",
 ]

@@ -10,7 +10,13 @@ import numpy as np
 from pydantic import ValidationError
 
 from domain.prediction import SquealCase
-from domain.simulation import CHANNELS, SimulationResult, default_sample_rate, simulate
+from domain.simulation import (
+    CHANNELS,
+    SAMPLES_PER_PERIOD,
+    SimulationResult,
+    simulate,
+    wheel_frequency,
+)
 from service import cases
 from service.problems import ProblemError, from_validation_errors
 from service.schemas import Case, SimulationRequest, SimulationSettings
@@ -38,14 +44,16 @@ def prepare(body: bytes) -> dict[str, Any]:
     except ValidationError as exc:
         raise from_validation_errors(exc.errors()) from None
     case = Case.model_validate(request.model_dump(exclude={"simulation"}))
-    squeal_case = cases.resolve([case])
+    batch = cases.resolve([case])
     settings = request.simulation or SimulationSettings()
-    if np.cos(squeal_case.contact_angle[0]) <= 1e-9:
+    if np.cos(batch.contact_angle[0]) <= 1e-9:
         raise _field_error("contact.angle", "the simulation needs a contact angle below π/2")
-    if np.cos(squeal_case.mode_angle[0]) <= 1e-9:
+    if np.cos(batch.mode_angle[0]) <= 1e-9:
         raise _field_error("wheel.mode_angle", "the simulation needs a mode angle below π/2")
-    natural = float(default_sample_rate(squeal_case)[0]) / 20
-    rate = settings.sample_rate if settings.sample_rate is not None else 20 * natural
+    natural = float(wheel_frequency(batch)[0])
+    rate = (
+        settings.sample_rate if settings.sample_rate is not None else SAMPLES_PER_PERIOD * natural
+    )
     if rate < MIN_SAMPLES_PER_PERIOD * natural:
         raise _field_error(
             "simulation.sample_rate",
@@ -111,7 +119,7 @@ def outcome(result: SimulationResult, sample_rate: float, max_points: int) -> di
     }
 
 
-def squeal_case(request: dict[str, Any]) -> SquealCase:
+def request_case(request: dict[str, Any]) -> SquealCase:
     return cases.resolve([Case.model_validate(request["case"])])
 
 
@@ -123,7 +131,7 @@ def run_request(
     """Run a stored job request; None when stopped."""
     sim = request["simulation"]
     result = simulate(
-        squeal_case(request),
+        request_case(request),
         duration=sim["duration"],
         initial_velocity=sim["initial_velocity"],
         sample_rate=sim["sample_rate"],
