@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 HOST   ?= 127.0.0.1
 PORT   ?= 8000
 
-.PHONY: serve test lint typecheck unit bench openapi clean
+.PHONY: serve test test-fast lint typecheck unit bench openapi clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -24,16 +24,22 @@ serve: $(VENV)/.runtime
 	$(BIN)/squeal serve --host $(HOST) --port $(PORT)
 
 lint: $(VENV)/.test
-	$(BIN)/ruff check domain service tests bench tools
-	$(BIN)/ruff format --check domain service tests bench tools
+	$(BIN)/ruff check domain service tests bench tools conftest.py
+	$(BIN)/ruff format --check domain service tests bench tools conftest.py
 
 typecheck: $(VENV)/.test
 	$(BIN)/mypy domain service
 
+# Every test and the domain's doctests (tests/ and domain/, see pyproject.toml).
 unit: $(VENV)/.test
 	$(BIN)/python -m pytest -q
 
 test: lint typecheck unit
+
+# What runs in seconds: everything but the compiled engine, SciPy references and real
+# servers (the tests marked slow).
+test-fast: $(VENV)/.test
+	$(BIN)/python -m pytest -q -m "not slow"
 
 bench: $(VENV)/.test
 	$(BIN)/python bench/predict.py

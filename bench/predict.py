@@ -24,9 +24,10 @@ import orjson
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from domain.prediction import SquealCase, predict  # noqa: E402
-from service import cases  # noqa: E402
-from service.runtime import tune_memory_allocator  # noqa: E402
+from domain.batch import CaseBatch  # noqa: E402
+from domain.parameters import MEEHAN2020  # noqa: E402
+from domain.prediction import predict  # noqa: E402
+from service.allocator import tune_memory_allocator  # noqa: E402
 
 GOALS = {"domain": 1_000_000, "batch": 50_000, "p50_ms": 5.0}
 
@@ -45,17 +46,17 @@ def machine() -> str:
     )
 
 
-def sweep(n: int, seed: int = 0) -> SquealCase:
+def sweep(n: int, seed: int = 0) -> CaseBatch:
     """Table 1 swept over contact angle, angle of attack, wheel, damping and load."""
     rng = np.random.default_rng(seed)
-    base = cases.resolve([cases.preset("meehan2020")])
+    base = CaseBatch.from_case(MEEHAN2020)
     values = {f.name: np.repeat(getattr(base, f.name), n) for f in fields(base)}
     values["contact_angle"] = values["mode_angle"] = rng.uniform(0.0, 0.5, n)
     values["angle_of_attack"] = rng.uniform(0.002, 0.03, n)
     values["sliding_direction"] = rng.choice([-1.0, 1.0], n)
     values["rail_vertical_damping"] *= rng.uniform(0.05, 2.0, n)
     values["normal_load"] *= rng.uniform(0.5, 20.0, n)
-    return SquealCase.from_arrays(**values)
+    return CaseBatch.from_arrays(**values)
 
 
 def best_time(fn, repeat: int = 7) -> float:  # type: ignore[no-untyped-def]
@@ -75,7 +76,7 @@ def domain_figures() -> dict[str, float]:
     tuned = 100_000 / best_time(lambda: predict(batch))
     single = 100_000 / best_time(lambda: predict(batch, workers=1))
     ones = [
-        SquealCase.from_arrays(**{f.name: getattr(batch, f.name)[i : i + 1] for f in fields(batch)})
+        CaseBatch.from_arrays(**{f.name: getattr(batch, f.name)[i : i + 1] for f in fields(batch)})
         for i in range(2000)
     ]
     loop = 2000 / best_time(lambda: [predict(c) for c in ones], repeat=3)
@@ -133,7 +134,7 @@ def http_figures() -> dict[str, float]:
                 latencies.append(time.perf_counter() - t)
                 assert r.status_code == 200
             latencies.sort()
-            full = cases.merged_case(cases.preset("meehan2020"))
+            full = MEEHAN2020
             rng = np.random.default_rng(1)
             items = []
             for angle, attack in zip(

@@ -11,7 +11,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from domain._squeal_ode import rhs
+from domain.equations_of_motion import rhs
 
 Array = NDArray[np.float64]
 

@@ -11,31 +11,22 @@ References
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-Array = NDArray[np.float64]
+from domain.arrays import Array, floats
 
 #: Iteration cap of the vectorised Newton solve of (23); it converges in two or three.
 _NEWTON_ITERATIONS = 40
 
 
-def _f(x: ArrayLike) -> Array:
-    return np.asarray(x, dtype=float)
+@dataclass(frozen=True)
+class ModalCreep:
+    """What the energy balance of a squealing mode needs: the mode and the bilinear curve.
 
-
-def energy_balance_ratio(
-    system_modal_damping: ArrayLike,
-    forcing_factor: ArrayLike,
-    slip_slope: ArrayLike,
-    sliding_slope: ArrayLike,
-    contact_parameter: ArrayLike,
-    rolling_speed: ArrayLike,
-) -> Array:
-    r"""Right-hand side R of the limit-cycle energy balance (23) [-].
-
-    Parameters
+    Attributes
     ----------
     system_modal_damping : array_like
         c_si [N·s/m].
@@ -47,6 +38,18 @@ def energy_balance_ratio(
         Analytical contact parameter k_z3a = N/ξ_c [N].
     rolling_speed : array_like
         V_0 [m/s].
+    """
+
+    system_modal_damping: ArrayLike
+    forcing_factor: ArrayLike
+    slip_slope: ArrayLike
+    sliding_slope: ArrayLike
+    contact_parameter: ArrayLike
+    rolling_speed: ArrayLike
+
+
+def energy_balance_ratio(mode: ModalCreep) -> Array:
+    r"""Right-hand side R of the limit-cycle energy balance (23) [-].
 
     Notes
     -----
@@ -56,18 +59,23 @@ def energy_balance_ratio(
 
     R ≥ 0: no squeal; −π < R < 0: a limit cycle; R ≤ −π: none within the bilinear model.
 
+    Examples
+    --------
+    Table 1 at θ_c = 0:
+
+    >>> TABLE1 = ModalCreep(103.0, 1.0, 0.3801, -0.0301, 1000 / 0.007, 17.8)
+    >>> print(f"{energy_balance_ratio(TABLE1):.4f}")
+    -0.2645
+
     References
     ----------
     .. [1] Meehan (2020), eq. (23).
     """
-    kF, kz3 = _f(forcing_factor), _f(contact_parameter)
+    kF, kz3 = floats(mode.forcing_factor), floats(mode.contact_parameter)
+    kz1, kz2 = floats(mode.slip_slope), floats(mode.sliding_slope)
+    V0, c_s = floats(mode.rolling_speed), floats(mode.system_modal_damping)
     with np.errstate(divide="ignore", invalid="ignore"):
-        result: Array = (
-            2
-            * np.pi
-            * (_f(rolling_speed) * _f(system_modal_damping) + kF * _f(sliding_slope) * kz3)
-            / (kF * kz3 * (_f(slip_slope) - _f(sliding_slope)))
-        )
+        result: Array = 2 * np.pi * (V0 * c_s + kF * kz2 * kz3) / (kF * kz3 * (kz1 - kz2))
     return result
 
 
@@ -124,11 +132,19 @@ def critical_phase(ratio: ArrayLike) -> Array:
     exact relation (good to about 1e-9 rad); the whole batch then takes Newton steps, each
     only on the elements not yet converged, until every step is below a few ulp.
 
+    Examples
+    --------
+    >>> x = critical_phase([-0.2645, -4.0])  # the second has no bounded limit cycle
+    >>> x.round(4)
+    array([0.5973,    nan])
+    >>> print(f"{np.sin(2 * x[0]) - 2 * x[0]:.4f}")
+    -0.2645
+
     References
     ----------
     .. [1] Meehan (2020), eq. (23).
     """
-    R = _f(ratio)
+    R = floats(ratio)
     valid = (R < 0) & (-np.pi < R)
     result: Array = np.full(R.shape, np.nan)
     r = R[valid]
@@ -155,13 +171,18 @@ def attack_margin(
 ) -> Array:
     r"""Δθ_A = (θ_A / cos θ_c − ξ_c) cos q, equation (23) [rad].
 
+    Examples
+    --------
+    >>> print(f"{attack_margin(0.016, 0.0, 0.007, 0.0):.4f} rad")  # Table 1, θ_c = q = 0
+    0.0090 rad
+
     References
     ----------
     .. [1] Meehan (2020), eqs. (23), (24).
     """
-    result: Array = (_f(angle_of_attack) / np.cos(_f(contact_angle)) - _f(critical_creep)) * np.cos(
-        _f(mode_angle)
-    )
+    result: Array = (
+        floats(angle_of_attack) / np.cos(floats(contact_angle)) - floats(critical_creep)
+    ) * np.cos(floats(mode_angle))
     return result
 
 
@@ -184,24 +205,23 @@ def velocity_amplitude(
     numpy.ndarray
         A_ω = V_0 Δθ_A / cos x with sin 2x − 2x = R; NaN outside −π < R < 0.
 
+    Examples
+    --------
+    Table 1 at θ_c = 0 (the simulation settles at 0.23 m/s, §3.2):
+
+    >>> print(f"{velocity_amplitude(-0.26447, 17.8, 0.009):.4f} m/s")
+    0.1937 m/s
+
     References
     ----------
     .. [1] Meehan (2020), eq. (23).
     """
     x = critical_phase(ratio)
-    result: Array = _f(rolling_speed) * _f(attack_margin) / np.cos(x)
+    result: Array = floats(rolling_speed) * floats(attack_margin) / np.cos(x)
     return result
 
 
-def velocity_amplitude_taylor(
-    system_modal_damping: ArrayLike,
-    forcing_factor: ArrayLike,
-    slip_slope: ArrayLike,
-    sliding_slope: ArrayLike,
-    contact_parameter: ArrayLike,
-    rolling_speed: ArrayLike,
-    attack_margin: ArrayLike,
-) -> Array:
+def velocity_amplitude_taylor(mode: ModalCreep, attack_margin: ArrayLike) -> Array:
     r"""Closed-form Taylor approximation of the squeal amplitude, equation (24) [m/s].
 
     Notes
@@ -215,19 +235,26 @@ def velocity_amplitude_taylor(
     within 1 dB of (23) for K_z12 > 6. NaN where the cosine's argument leaves (0, π/2) or
     C_sys ≤ 0 (no squeal).
 
+    Examples
+    --------
+    >>> TABLE1 = ModalCreep(103.0, 1.0, 0.3801, -0.0301, 1000 / 0.007, 17.8)
+    >>> print(f"{velocity_amplitude_taylor(TABLE1, 0.009):.4f} m/s")  # (23) gives 0.1937 m/s
+    0.1919 m/s
+
     References
     ----------
     .. [1] Meehan (2020), eq. (24); Meehan & Liu (2018).
     """
-    kz1, kz2 = _f(slip_slope), _f(sliding_slope)
-    sliding_damping = _f(forcing_factor) * kz2 * _f(contact_parameter) / _f(rolling_speed)
+    kz1, kz2 = floats(mode.slip_slope), floats(mode.sliding_slope)
+    V0 = floats(mode.rolling_speed)
+    sliding_damping = floats(mode.forcing_factor) * kz2 * floats(mode.contact_parameter) / V0
     with np.errstate(divide="ignore", invalid="ignore"):
-        c_sys = (_f(system_modal_damping) + sliding_damping) / sliding_damping
+        c_sys = (floats(mode.system_modal_damping) + sliding_damping) / sliding_damping
         k_z12 = 1 - kz1 / kz2
         phase = np.cbrt(3 * np.pi * c_sys / (2 * k_z12))
     ok = (c_sys > 0) & (k_z12 > 0) & (phase < np.pi / 2)
     result: Array = np.where(
-        ok, _f(rolling_speed) * _f(attack_margin) / np.cos(np.where(ok, phase, 0.0)), np.nan
+        ok, V0 * floats(attack_margin) / np.cos(np.where(ok, phase, 0.0)), np.nan
     )
     return result
 
@@ -246,11 +273,16 @@ def sound_pressure_level(velocity_amplitude: ArrayLike, spl_offset: ArrayLike) -
     -----
     .. math:: SPL = 20 \log_{10} A_ω + SPL_{const}   \quad (9)
 
+    Examples
+    --------
+    >>> sound_pressure_level([0.2, 1.0, 0.0], 130.0).round(2)  # no amplitude: no level
+    array([116.02, 130.  ,    nan])
+
     References
     ----------
     .. [1] Meehan (2020), eq. (9).
     """
-    A = _f(velocity_amplitude)
+    A = floats(velocity_amplitude)
     with np.errstate(divide="ignore", invalid="ignore"):
         result: Array = np.where(A > 0, 20 * np.log10(np.where(A > 0, A, 1.0)) + spl_offset, np.nan)
     return result
@@ -267,15 +299,20 @@ def reverse_sliding_limit(
 
     Notes
     -----
-    A_ω ≤ (V_c / cos θ_c + ξ_c V_0) cos q with V_c = θ_A V_0 (MODEL.md §5, the paper's
+    A_ω ≤ (V_c / cos θ_c + ξ_c V_0) cos q with V_c = θ_A V_0 (docs/MODEL.md §5, the paper's
     arrows in Figs 7b and 9a).
+
+    Examples
+    --------
+    >>> print(f"{reverse_sliding_limit(0.016, 0.0, 0.007, 17.8, 0.0):.4f} m/s")  # Table 1
+    0.4094 m/s
 
     References
     ----------
     .. [1] Meehan (2020), §3.2.
     """
-    V0 = _f(rolling_speed)
+    V0 = floats(rolling_speed)
     result: Array = (
-        _f(angle_of_attack) * V0 / np.cos(_f(contact_angle)) + _f(critical_creep) * V0
-    ) * np.cos(_f(mode_angle))
+        floats(angle_of_attack) * V0 / np.cos(floats(contact_angle)) + floats(critical_creep) * V0
+    ) * np.cos(floats(mode_angle))
     return result

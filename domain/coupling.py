@@ -19,11 +19,9 @@ from dataclasses import dataclass
 from enum import IntEnum
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-Array = NDArray[np.float64]
-ComplexArray = NDArray[np.complex128]
-IntArray = NDArray[np.int8]
+from domain.arrays import Array, CodeArray, ComplexArray, floats
 
 
 class Regime(IntEnum):
@@ -42,14 +40,10 @@ class CouplingEffect(IntEnum):
     DECAYING = 2
 
 
-def _f(x: ArrayLike) -> Array:
-    return np.asarray(x, dtype=float)
-
-
 def coupling_factor(
     mode_angle: ArrayLike, friction: ArrayLike, sliding_direction: ArrayLike
 ) -> tuple[Array, Array]:
-    r"""Friction-weighted projection s and coupling factor f(μ, q), MODEL.md §3.
+    r"""Friction-weighted projection s and coupling factor f(μ, q), docs/MODEL.md §3.
 
     Parameters
     ----------
@@ -65,27 +59,56 @@ def coupling_factor(
     s, f : numpy.ndarray
         s = sin q + d_w μ cos q and f = s sin q [-].
 
+    Examples
+    --------
+    Leading outer wheel, axial mode at 0.16 rad, μ(ξ_o) = 0.330 (Table 1):
+
+    >>> s, f = coupling_factor(0.16, 0.330, -1.0)
+    >>> print(f"{s:.4f} {f:.4f}")  # f < 0: amplifying (26)
+    -0.1665 -0.0265
+
     References
     ----------
     .. [1] Meehan (2020), eqs. (14) and (25).
     """
-    q = _f(mode_angle)
-    s = np.sin(q) + _f(sliding_direction) * _f(friction) * np.cos(q)
+    q = floats(mode_angle)
+    s = np.sin(q) + floats(sliding_direction) * floats(friction) * np.cos(q)
     return s, s * np.sin(q)
 
 
-def structural_matrices(
-    wheel_mass: ArrayLike,
-    wheel_damping: ArrayLike,
-    wheel_stiffness: ArrayLike,
-    rail_mass: ArrayLike,
-    rail_damping: ArrayLike,
-    rail_stiffness: ArrayLike,
-    contact_stiffness: ArrayLike,
-    mode_angle: ArrayLike,
-    friction: ArrayLike,
-    sliding_direction: ArrayLike,
-) -> tuple[Array, Array, Array]:
+@dataclass(frozen=True)
+class LinearStructure:
+    """The wheel and rail modes coupled through the contact, linearised with μ frozen (14).
+
+    Attributes
+    ----------
+    wheel_mass, wheel_damping, wheel_stiffness : array_like
+        Wheel modal m_w [kg], c_w [N·s/m], k_w [N/m].
+    rail_mass, rail_damping, rail_stiffness : array_like
+        Rail modal m_r [kg], c_r [N·s/m], k_r [N/m] in the contact direction.
+    contact_stiffness : array_like
+        Hertzian contact stiffness k_H [N/m].
+    mode_angle : array_like
+        q [rad].
+    friction : array_like
+        Nominal friction coefficient μ(ξ_o) [-].
+    sliding_direction : array_like
+        d_w [-]: +1 leading inner, −1 leading outer wheel.
+    """
+
+    wheel_mass: ArrayLike
+    wheel_damping: ArrayLike
+    wheel_stiffness: ArrayLike
+    rail_mass: ArrayLike
+    rail_damping: ArrayLike
+    rail_stiffness: ArrayLike
+    contact_stiffness: ArrayLike
+    mode_angle: ArrayLike
+    friction: ArrayLike
+    sliding_direction: ArrayLike
+
+
+def structural_matrices(structure: LinearStructure) -> tuple[Array, Array, Array]:
     r"""Mass, damping and (non-symmetric) stiffness matrices of the linearised structure (14).
 
     Returns
@@ -99,34 +122,32 @@ def structural_matrices(
 
         K = \begin{bmatrix} k_w + k_H f & -k_H s \\ -k_H \sin q & k_r + k_H \end{bmatrix}
 
+    Examples
+    --------
+    >>> structure = LinearStructure(74.5, 103.0, 3.57e9, 56.5, 2.2e4, 2.7e9, 1.12e9,
+    ...                             0.16, 0.330, -1.0)
+    >>> M, C, K = structural_matrices(structure)
+    >>> (K / 1e9).round(4)  # non-symmetric: friction
+    array([[ 3.5403,  0.1864],
+           [-0.1784,  3.82  ]])
+
     References
     ----------
     .. [1] Meehan (2020), eq. (14).
     """
-    s, f = coupling_factor(mode_angle, friction, sliding_direction)
-    kH = _f(contact_stiffness)
-    sin_q = np.sin(_f(mode_angle))
-    b = np.broadcast(
-        _f(wheel_mass),
-        _f(wheel_damping),
-        _f(wheel_stiffness),
-        _f(rail_mass),
-        _f(rail_damping),
-        _f(rail_stiffness),
-        kH,
-        s,
-    )
-    shape = b.shape
-    zero = np.zeros(shape)
-    M = np.empty((*shape, 2, 2))
-    C = np.empty((*shape, 2, 2))
+    x = structure
+    s, f = coupling_factor(x.mode_angle, x.friction, x.sliding_direction)
+    kH = floats(x.contact_stiffness)
+    shape = np.broadcast_shapes(*(np.shape(getattr(x, n)) for n in x.__dataclass_fields__))
+    M = np.zeros((*shape, 2, 2))
+    C = np.zeros((*shape, 2, 2))
     K = np.empty((*shape, 2, 2))
-    M[..., 0, 0], M[..., 0, 1], M[..., 1, 0], M[..., 1, 1] = wheel_mass, zero, zero, rail_mass
-    C[..., 0, 0], C[..., 0, 1], C[..., 1, 0], C[..., 1, 1] = wheel_damping, zero, zero, rail_damping
-    K[..., 0, 0] = _f(wheel_stiffness) + kH * f
+    M[..., 0, 0], M[..., 1, 1] = x.wheel_mass, x.rail_mass
+    C[..., 0, 0], C[..., 1, 1] = x.wheel_damping, x.rail_damping
+    K[..., 0, 0] = floats(x.wheel_stiffness) + kH * f
     K[..., 0, 1] = -kH * s
-    K[..., 1, 0] = -kH * sin_q
-    K[..., 1, 1] = _f(rail_stiffness) + kH
+    K[..., 1, 0] = -kH * np.sin(floats(x.mode_angle))
+    K[..., 1, 1] = floats(x.rail_stiffness) + kH
     return M, C, K
 
 
@@ -166,7 +187,7 @@ class ModalCoupling:
     wheel_frequency_squared: Array
     rail_frequency_squared: Array
     discriminant: Array
-    regime: IntArray
+    regime: CodeArray
     eigenvalues: ComplexArray
     eigenvector_components: ComplexArray
     left_eigenvector_components: ComplexArray
@@ -201,34 +222,12 @@ def _vectors(components: ComplexArray) -> ComplexArray:
     )
 
 
-def modal_coupling(
-    wheel_mass: ArrayLike,
-    wheel_damping: ArrayLike,
-    wheel_stiffness: ArrayLike,
-    rail_mass: ArrayLike,
-    rail_damping: ArrayLike,
-    rail_stiffness: ArrayLike,
-    contact_stiffness: ArrayLike,
-    mode_angle: ArrayLike,
-    friction: ArrayLike,
-    sliding_direction: ArrayLike,
-) -> ModalCoupling:
+def modal_coupling(structure: LinearStructure) -> ModalCoupling:
     r"""Closed-form eigen solution and modal quantities of the coupled structure.
 
     Parameters
     ----------
-    wheel_mass, wheel_damping, wheel_stiffness : array_like
-        Wheel modal m_w [kg], c_w [N·s/m], k_w [N/m].
-    rail_mass, rail_damping, rail_stiffness : array_like
-        Rail modal m_r [kg], c_r [N·s/m], k_r [N/m] in the contact direction.
-    contact_stiffness : array_like
-        Hertzian contact stiffness k_H [N/m].
-    mode_angle : array_like
-        q [rad].
-    friction : array_like
-        Nominal friction coefficient μ(ξ_o) [-].
-    sliding_direction : array_like
-        d_w [-]: +1 leading inner, −1 leading outer wheel.
+    structure : LinearStructure
 
     Returns
     -------
@@ -246,23 +245,37 @@ def modal_coupling(
         p_2 = \frac{2 k_H s}{m_w (Δ - r)}, \quad
         p_{L2} = \frac{2 k_H \sin q}{m_w (Δ - r)}
 
-    which are MODEL.md §3's p_i = m_w (ω_w² − λ_1)/(k_H s), … rewritten with
+    which are docs/MODEL.md §3's p_i = m_w (ω_w² − λ_1)/(k_H s), … rewritten with
     (Δ + r)(Δ − r) = −4 f k_H²/(m_w m_r) so that no division by s or sin q remains, and give its
     pL_i p_i = 4 f k_H² / (m_j² (Δ − r)²) (25). Mode 1 is the wheel branch: r = +√D whenever
-    ω_w ≤ ω_r or D < 0 (MODEL.md's numbering, every case of the paper) and r = −√D when the
+    ω_w ≤ ω_r or D < 0 (docs/MODEL.md's numbering, every case of the paper) and r = −√D when the
     wheel lies above the rail, so that mode 1 tends continuously to the bare wheel mode
     (c_1 = c_w) as f → 0. The modal quantities follow (12) and (18); c_si follows (20) for
-    D ≥ 0 and (21) with the factor 2 Re(m_i) (MODEL.md *Reading*) for D < 0.
+    D ≥ 0 and (21) with the factor 2 Re(m_i) (docs/MODEL.md *Reading*) for D < 0.
+
+    Examples
+    --------
+    Table 1 at 0.16 rad with round rail values (the paper's case, with the rail rotated by
+    (A.1), has c_s1 = −490 N·s/m):
+
+    >>> m = modal_coupling(
+    ...     LinearStructure(74.5, 103.0, 3.57e9, 56.5, 2.2e4, 2.7e9, 1.12e9, 0.16, 0.330, -1.0)
+    ... )
+    >>> Regime(int(m.regime)).name, m.frequency.round(1)
+    ('VISCOUS_COUPLING', array([1101.8, 1304.8]))
+    >>> print(f"{m.system_modal_damping[0]:.1f}")
+    -488.5
 
     References
     ----------
     .. [1] Meehan (2020), eqs. (12), (13), (18), (20), (21), (25).
     """
-    mw, cw, kw = _f(wheel_mass), _f(wheel_damping), _f(wheel_stiffness)
-    mr, cr, kr = _f(rail_mass), _f(rail_damping), _f(rail_stiffness)
-    kH = _f(contact_stiffness)
-    s, f = coupling_factor(mode_angle, friction, sliding_direction)
-    sin_q = np.sin(_f(mode_angle))
+    x = structure
+    mw, cw, kw = floats(x.wheel_mass), floats(x.wheel_damping), floats(x.wheel_stiffness)
+    mr, cr, kr = floats(x.rail_mass), floats(x.rail_damping), floats(x.rail_stiffness)
+    kH = floats(x.contact_stiffness)
+    s, f = coupling_factor(x.mode_angle, x.friction, x.sliding_direction)
+    sin_q = np.sin(floats(x.mode_angle))
     ww2 = (kw + kH * f) / mw
     wr2 = (kr + kH) / mr
     delta = ww2 - wr2
@@ -329,7 +342,7 @@ def _system_modal_damping_pair(
     return result
 
 
-def coupling_effect(coupling_factor: ArrayLike) -> IntArray:
+def coupling_effect(coupling_factor: ArrayLike) -> CodeArray:
     r"""Effect of the structural coupling on squeal, criteria (26) and (28).
 
     Parameters
@@ -349,12 +362,17 @@ def coupling_effect(coupling_factor: ArrayLike) -> IntArray:
     tan q > μ, which decays squeal; f = 0 has no effect. D < 0 requires f < 0, so stiffness
     coupling always amplifies (28).
 
+    Examples
+    --------
+    >>> [CouplingEffect(c).name for c in coupling_effect([-0.02, 0.0, 0.3])]
+    ['AMPLIFYING', 'NONE', 'DECAYING']
+
     References
     ----------
     .. [1] Meehan (2020), eqs. (26), (28).
     """
-    f = _f(coupling_factor)
-    result: IntArray = np.where(
+    f = floats(coupling_factor)
+    result: CodeArray = np.where(
         f < 0,
         CouplingEffect.AMPLIFYING,
         np.where(f > 0, CouplingEffect.DECAYING, CouplingEffect.NONE),
@@ -388,13 +406,20 @@ def effective_damping(
     -----
     .. math:: c_{eff,i} = c_{si} + k_{Fi} k_z k_{z3a} / V_0    \quad (17)
 
+    Examples
+    --------
+    Table 1 at θ_c = 0 (c_s1 = c_w, k_F1 = 1, k_z2 = −0.0301, k_z3a = N/ξ_c):
+
+    >>> print(f"{effective_damping(103.0, 1.0, -0.0301, 1000 / 0.007, 17.8):.1f} N s/m")
+    -138.6 N s/m
+
     References
     ----------
     .. [1] Meehan (2020), eq. (17).
     """
-    result: Array = _f(system_modal_damping) + _f(forcing_factor) * _f(creep_slope) * _f(
-        contact_parameter
-    ) / _f(rolling_speed)
+    result: Array = floats(system_modal_damping) + floats(forcing_factor) * floats(
+        creep_slope
+    ) * floats(contact_parameter) / floats(rolling_speed)
     return result
 
 
@@ -407,11 +432,16 @@ def growth_rate(effective_damping: ArrayLike, modal_mass: ArrayLike) -> Array:
 
     positive when squeal grows.
 
+    Examples
+    --------
+    >>> print(f"{growth_rate(-138.57, 74.5):.3f} 1/s")  # negative damping: squeal grows
+    0.930 1/s
+
     References
     ----------
     .. [1] Meehan (2020), eq. (19).
     """
-    result: Array = -_f(effective_damping) / (2.0 * np.real(np.asarray(modal_mass)))
+    result: Array = -floats(effective_damping) / (2.0 * np.real(np.asarray(modal_mass)))
     return result
 
 
@@ -452,6 +482,14 @@ def exact_modes(M: ArrayLike, C: ArrayLike, K: ArrayLike) -> ExactModes:
     The 4×4 state matrices [[0, I], [−M⁻¹K, −M⁻¹C]] of the whole batch go to one
     ``numpy.linalg.eigvals`` call. The paper: "the exponent in (19) is equivalent to the real
     part of the roots in a complex eigenvalue analysis".
+
+    Examples
+    --------
+    Two uncoupled unit-mass oscillators, ω = 2 and 3 rad/s, the first with c = 0.2 N·s/m:
+
+    >>> modes = exact_modes(np.eye(2), np.diag([0.2, 0.0]), np.diag([4.0, 9.0]))
+    >>> modes.growth_rates  # −c/2m of each
+    array([-0.1,  0. ])
 
     References
     ----------
@@ -496,12 +534,18 @@ def non_proportionality(
     (one-way coupling) or c_w = 0. |f_np| ≤ 500 kept the analytical errors within 3 dB in
     the paper.
 
+    Examples
+    --------
+    >>> s, _ = coupling_factor(0.16, 0.330, -1.0)
+    >>> print(f"{non_proportionality(74.5, 103.0, 56.5, 2.2e4, 0.16, s):.1f}")
+    -269.5
+
     References
     ----------
     .. [1] Meehan (2020), eq. (36).
     """
-    num = _f(rail_damping) * _f(wheel_mass) * np.sin(_f(mode_angle))
-    den = _f(wheel_damping) * _f(rail_mass) * _f(s)
+    num = floats(rail_damping) * floats(wheel_mass) * np.sin(floats(mode_angle))
+    den = floats(wheel_damping) * floats(rail_mass) * floats(s)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = num / den
     result: Array = np.where(num == 0, 0.0, np.where(den == 0, np.inf, ratio))
@@ -546,12 +590,18 @@ def optimum_mode_angles(friction: ArrayLike, sliding_direction: ArrayLike) -> Op
     f(μ, q) = sin q (sin q + d_w μ cos q) = ½(1 − cos 2q) + ½ d_w μ sin 2q has its extremes at
     tan 2q = −d_w μ, which gives (27).
 
+    Examples
+    --------
+    >>> opt = optimum_mode_angles(0.3308, -1.0)  # Table 1: ½ atan μ ≈ 9.15°
+    >>> print(f"{np.degrees(opt.amplification_angle):.2f} deg")
+    9.15 deg
+
     References
     ----------
     .. [1] Meehan (2020), eq. (27).
     """
-    mu = _f(friction)
-    dw = _f(sliding_direction)
+    mu = floats(friction)
+    dw = floats(sliding_direction)
     half = 0.5 * np.arctan(mu)
     root = np.sqrt(1 + mu**2)
     outer = dw < 0
@@ -596,17 +646,25 @@ def max_stiffness_coupling_damping(
         |c_s|_{max} ≈ 2 k_H \sqrt{m_w/(2 m_r)}\,\sqrt{\sqrt{1+μ^2} - 1}\,/\min(ω_w, ω_r)
         \quad (30)
 
+    Examples
+    --------
+    The §3.2 stiffness case tuned to matched modes; the paper gives 52.4 kN·s/m:
+
+    >>> w = 2 * np.pi * 1097.0
+    >>> print(f"{max_stiffness_coupling_damping(74.5, 76.3, 1.12e9, 0.33, w, w):.4g}")
+    5.23e+04
+
     References
     ----------
     .. [1] Meehan (2020), eq. (30).
     """
-    mu = _f(friction)
+    mu = floats(friction)
     result: Array = (
         2
-        * _f(contact_stiffness)
-        * np.sqrt(_f(wheel_mass) / (2 * _f(rail_mass)))
+        * floats(contact_stiffness)
+        * np.sqrt(floats(wheel_mass) / (2 * floats(rail_mass)))
         * np.sqrt(np.sqrt(1 + mu**2) - 1)
-        / np.minimum(_f(wheel_frequency), _f(rail_frequency))
+        / np.minimum(floats(wheel_frequency), floats(rail_frequency))
     )
     return result
 
@@ -651,14 +709,20 @@ def single_rail_parameter_models(
     D < 0 gives stiffness coupling bounded by (30). Stiffness only (32):
     pL p_1 = f/(1 + k_r/k_H)², c_1/k_F1 = c_w. Damping only (33): c_1/k_F1 = c_w + f c_r.
 
+    Examples
+    --------
+    >>> m = single_rail_parameter_models(74.5, 103.0, 3.57e9, 56.5, 2.2e4, 2.7e9, 1.12e9, -0.02)
+    >>> float(m.damping_only_damping)  # c_w + f c_r: the rail damping amplifies
+    -337.0
+
     References
     ----------
     .. [1] Meehan (2020), eqs. (31)–(33).
     """
-    f = _f(coupling_factor)
-    kH = _f(contact_stiffness)
-    mw, mr = _f(wheel_mass), _f(rail_mass)
-    ww2 = (_f(wheel_stiffness) + kH * f) / mw
+    f = floats(coupling_factor)
+    kH = floats(contact_stiffness)
+    mw, mr = floats(wheel_mass), floats(rail_mass)
+    ww2 = (floats(wheel_stiffness) + kH * f) / mw
     wr2 = kH / mr
     delta = ww2 - wr2
     D = delta**2 + 4 * f * kH**2 / (mw * mr)
@@ -669,6 +733,6 @@ def single_rail_parameter_models(
     return SingleRailParameterModels(
         mass_only_product=mass_only,
         mass_only_discriminant=D,
-        stiffness_only_product=f / (1 + _f(rail_stiffness) / kH) ** 2,
-        damping_only_damping=_f(wheel_damping) + f * _f(rail_damping),
+        stiffness_only_product=f / (1 + floats(rail_stiffness) / kH) ** 2,
+        damping_only_damping=floats(wheel_damping) + f * floats(rail_damping),
     )

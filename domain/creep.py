@@ -1,9 +1,9 @@
 """Lateral creep: the de Beer falling-friction curve and its bilinear approximation.
 
-References
-----------
-.. [1] P. A. Meehan, "Prediction of wheel squeal noise under mode coupling",
-   J. Sound Vib. 465 (2020) 115025, doi:10.1016/j.jsv.2019.115025.
+The nominal creepage (7), the de Beer curve (5) with its normalised creepage (8), the bilinear
+curve (15) and its tuning (35), and the contact parameter of the analytical model; written out
+in docs/MODEL.md §§2 and 4 (P. A. Meehan, J. Sound Vib. 465 (2020) 115025, with the curve of
+de Beer et al. as that paper gives it).
 """
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-Array = NDArray[np.float64]
+from domain.arrays import Array
 
 #: Velocity constants of the de Beer speed factor h(v) in (5) [m/s].
 DE_BEER_VELOCITY_1 = 0.138
@@ -34,6 +34,11 @@ def nominal_creepage(angle_of_attack: ArrayLike, contact_angle: ArrayLike) -> Ar
     -------
     numpy.ndarray
         ξ_o = θ_A / cos θ_c [-].
+
+    Examples
+    --------
+    >>> nominal_creepage(0.016, [0.0, 0.16])  # Table 1: 16 mrad
+    array([0.016     , 0.01620701])
 
     References
     ----------
@@ -81,6 +86,13 @@ def de_beer_friction(
 
     with :math:`g(u) = u - u^2/3 + u^3/27` for :math:`u ≤ 3` and 1 beyond, and
     :math:`h(v) = 1 - ½ e^{-0.138/v} - ½ e^{-6.9/v}`, so that h → 1 as v → 0.
+
+    Examples
+    --------
+    Table 1 (dry) at the critical creep and at the nominal creepage:
+
+    >>> de_beer_friction([0.007, 0.016], 0.478, 2.733e5, 1000.0, 17.8).round(4)
+    array([0.3801, 0.3308])
 
     References
     ----------
@@ -152,6 +164,14 @@ def bilinear_slopes(
     oscillation centred on ξ_o. At ξ_o = ξ_c the secant degenerates to the tangent, which is
     what is returned there.
 
+    Examples
+    --------
+    Table 1 at θ_c = 0; the paper gives k_z1 = 0.380 and k_z2 = −0.030:
+
+    >>> creep = bilinear_slopes(0.016, 0.007, 0.478, 2.733e5, 1000.0, 17.8)
+    >>> print(f"{creep.slip_slope:.4f} {creep.sliding_slope:.4f}")
+    0.3801 -0.0301
+
     References
     ----------
     .. [1] Meehan (2020), eq. (35).
@@ -199,6 +219,12 @@ def bilinear_friction(creepage: ArrayLike, creep: BilinearCreep) -> Array:
     numpy.ndarray
         μ [-]: k_z1 ξ/ξ_c up to ξ_c, k_z1 + k_z2 (ξ/ξ_c − 1) beyond.
 
+    Examples
+    --------
+    >>> creep = bilinear_slopes(0.016, 0.007, 0.478, 2.733e5, 1000.0, 17.8)
+    >>> bilinear_friction([0.007, 0.025], creep).round(4)  # meets (5) at ξ_c and 2ξ_o − ξ_c
+    array([0.3801, 0.3027])
+
     References
     ----------
     .. [1] Meehan (2020), eq. (15).
@@ -215,8 +241,13 @@ def analytical_contact_parameter(normal_load: ArrayLike, critical_creep: ArrayLi
 
     Notes
     -----
-    MODEL.md §4 *Reading*: in (17), (19), (23) and (24) the contact parameter is the bilinear
+    docs/MODEL.md §4 *Reading*: in (17), (19), (23) and (24) the contact parameter is the bilinear
     curve's normalisation, so that N dμ/dξ = k_z k_z3a, not the simulation's k_z3.
+
+    Examples
+    --------
+    >>> print(f"{analytical_contact_parameter(1000.0, 0.007):.5g} N")  # Table 1
+    1.4286e+05 N
     """
     result: Array = np.asarray(normal_load, float) / np.asarray(critical_creep, float)
     return result

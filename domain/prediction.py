@@ -17,12 +17,11 @@ from itertools import pairwise
 from typing import Any, TypeVar
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from domain import amplitude, coupling, creep
-from domain.rail import rail_at_contact_angle
-
-Array = NDArray[np.float64]
+from domain.arrays import Array
+from domain.batch import CaseBatch
 
 #: |f_np| above which the paper's analytical errors exceeded 3 dB (36).
 NON_PROPORTIONALITY_LIMIT = 500.0
@@ -40,7 +39,7 @@ class AmplitudeStatus(IntEnum):
 
 
 class ScopeWarning(IntFlag):
-    """Scope checks of the analytical model, MODEL.md §5."""
+    """Scope checks of the analytical model, docs/MODEL.md §5."""
 
     NONE = 0
     REVERSE_SLIDING = 1  #: A_ω exceeds (V_c/cos θ_c + ξ_c V_0) cos q
@@ -67,105 +66,17 @@ SCOPE_WARNING_TEXT: dict[ScopeWarning, str] = {
 
 
 @dataclass(frozen=True)
-class SquealCase:
-    """A batch of squeal cases as arrays of one shape (scalars broadcast).
-
-    Attributes
-    ----------
-    wheel_mass, wheel_damping, wheel_stiffness : numpy.ndarray
-        Wheel modal mass [kg], damping [N·s/m], stiffness [N/m].
-    sliding_direction : numpy.ndarray
-        d_w: +1 leading inner wheel, −1 leading outer wheel [-].
-    mode_angle : numpy.ndarray
-        q, wheel mode direction to the contact plane [rad]; θ_c for an axial mode.
-    rail_vertical_mass, rail_vertical_damping, rail_vertical_stiffness : numpy.ndarray
-        Rail vertical modal parameters [kg], [N·s/m], [N/m].
-    rail_lateral_mass, rail_lateral_damping, rail_lateral_stiffness : numpy.ndarray
-        Rail lateral modal parameters; equal to the vertical ones for a rail given directly in
-        the contact direction.
-    contact_stiffness, normal_load, contact_angle : numpy.ndarray
-        k_H [N/m], N [N], θ_c [rad].
-    static_friction, critical_creep, contact_parameter : numpy.ndarray
-        μ_s [-], ξ_c [-], k_z3 [N].
-    slip_slope, sliding_slope : numpy.ndarray
-        k_z1, k_z2 [-]; NaN entries are tuned to the de Beer curve by (35).
-    angle_of_attack, rolling_speed : numpy.ndarray
-        θ_A [rad], V_0 [m/s].
-    spl_offset : numpy.ndarray
-        SPL_const [dB].
-    """
-
-    wheel_mass: Array
-    wheel_damping: Array
-    wheel_stiffness: Array
-    sliding_direction: Array
-    mode_angle: Array
-    rail_vertical_mass: Array
-    rail_vertical_damping: Array
-    rail_vertical_stiffness: Array
-    rail_lateral_mass: Array
-    rail_lateral_damping: Array
-    rail_lateral_stiffness: Array
-    contact_stiffness: Array
-    normal_load: Array
-    contact_angle: Array
-    static_friction: Array
-    critical_creep: Array
-    contact_parameter: Array
-    slip_slope: Array
-    sliding_slope: Array
-    angle_of_attack: Array
-    rolling_speed: Array
-    spl_offset: Array
-
-    @classmethod
-    def from_arrays(cls, **values: ArrayLike) -> SquealCase:
-        """Broadcast the given arrays to one shape; absent slopes are NaN (tuned by (35))."""
-        values.setdefault("slip_slope", np.nan)
-        values.setdefault("sliding_slope", np.nan)
-        names = [f.name for f in fields(cls)]
-        missing = set(names) - set(values)
-        if missing:
-            raise TypeError(f"missing case arrays: {sorted(missing)}")
-        arrays = np.broadcast_arrays(*(np.asarray(values[n], dtype=float) for n in names))
-        return cls(**{n: np.ascontiguousarray(a) for n, a in zip(names, arrays, strict=True)})
-
-    @property
-    def rail_mass(self) -> Array:
-        """m_r at the contact angle (A.1) [kg]."""
-        return rail_at_contact_angle(
-            self.rail_vertical_mass, self.rail_lateral_mass, self.contact_angle
-        )
-
-    @property
-    def rail_damping(self) -> Array:
-        """c_r at the contact angle (A.1) [N·s/m]."""
-        return rail_at_contact_angle(
-            self.rail_vertical_damping, self.rail_lateral_damping, self.contact_angle
-        )
-
-    @property
-    def rail_stiffness(self) -> Array:
-        """k_r at the contact angle (A.1) [N/m]."""
-        return rail_at_contact_angle(
-            self.rail_vertical_stiffness, self.rail_lateral_stiffness, self.contact_angle
-        )
-
-
-@dataclass(frozen=True)
 class Linearisation:
     """The linearised squeal system of a batch: creep slopes and closed-form modes."""
 
-    case: SquealCase
+    case: CaseBatch
     nominal_creepage: Array
     friction: Array
     slip_slope: Array
     sliding_slope: Array
     creep_slope: Array
     analytical_contact_parameter: Array
-    rail_mass: Array
-    rail_damping: Array
-    rail_stiffness: Array
+    structure: coupling.LinearStructure
     modes: coupling.ModalCoupling
     effective_damping: Array  # (..., 2) [N·s/m], with c_si (c_si− under stiffness coupling)
     growth_rates: Array  # (..., 2) [1/s], σ_i of (19) with c_si
@@ -186,18 +97,7 @@ class Linearisation:
     def matrices(self) -> tuple[Array, Array, Array]:
         """M, C_lin, K of the linearised system, C_lin with the creep slope on the wheel."""
         c = self.case
-        M, C, K = coupling.structural_matrices(
-            c.wheel_mass,
-            c.wheel_damping,
-            c.wheel_stiffness,
-            self.rail_mass,
-            self.rail_damping,
-            self.rail_stiffness,
-            c.contact_stiffness,
-            c.mode_angle,
-            self.friction,
-            c.sliding_direction,
-        )
+        M, C, K = coupling.structural_matrices(self.structure)
         C = C.copy()
         C[..., 0, 0] += self.creep_slope * self.analytical_contact_parameter / c.rolling_speed
         return M, C, K
@@ -207,12 +107,19 @@ class Linearisation:
         return coupling.exact_modes(*self.matrices())
 
 
-def linearise(case: SquealCase) -> Linearisation:
+def linearise(case: CaseBatch) -> Linearisation:
     """Creep slopes, nominal friction and the closed-form modes of every case.
 
     The friction coefficient in the coupling terms is the de Beer value at the nominal
-    creepage, μ(ξ_o) (MODEL.md §3 *Reading*); the growth uses the bilinear slope at ξ_o,
+    creepage, μ(ξ_o) (docs/MODEL.md §3 *Reading*); the growth uses the bilinear slope at ξ_o,
     k_z2 beyond the critical creep and k_z1 below it, with k_z3a = N/ξ_c (§4 *Reading*).
+
+    Examples
+    --------
+    >>> from domain.parameters import MEEHAN2020
+    >>> lin = linearise(CaseBatch.from_case(MEEHAN2020))
+    >>> print(f"{lin.slip_slope[0]:.4f} {lin.sliding_slope[0]:.4f} {lin.friction[0]:.4f}")
+    0.3801 -0.0301 0.3308
     """
     c = case
     xi_o = creep.nominal_creepage(c.angle_of_attack, c.contact_angle)
@@ -223,19 +130,16 @@ def linearise(case: SquealCase) -> Linearisation:
     kz2 = np.where(np.isnan(c.sliding_slope), tuned.sliding_slope, c.sliding_slope)
     kz = np.where(xi_o > c.critical_creep, kz2, kz1)
     kz3a = creep.analytical_contact_parameter(c.normal_load, c.critical_creep)
-    m_r, c_r, k_r = c.rail_mass, c.rail_damping, c.rail_stiffness
-    modes = coupling.modal_coupling(
-        c.wheel_mass,
-        c.wheel_damping,
-        c.wheel_stiffness,
-        m_r,
-        c_r,
-        k_r,
-        c.contact_stiffness,
-        c.mode_angle,
-        mu,
-        c.sliding_direction,
+    # Every parameter of the structure is the batch's (the rail's rotated by (A.1)) but μ.
+    structure = coupling.LinearStructure(
+        **{
+            f.name: getattr(c, f.name)
+            for f in fields(coupling.LinearStructure)
+            if f.name != "friction"
+        },
+        friction=mu,
     )
+    modes = coupling.modal_coupling(structure)
     c_eff = coupling.effective_damping(
         modes.system_modal_damping,
         modes.forcing_factor.real,
@@ -252,9 +156,7 @@ def linearise(case: SquealCase) -> Linearisation:
         sliding_slope=kz2,
         creep_slope=kz,
         analytical_contact_parameter=kz3a,
-        rail_mass=m_r,
-        rail_damping=c_r,
-        rail_stiffness=k_r,
+        structure=structure,
         modes=modes,
         effective_damping=c_eff,
         growth_rates=sigma,
@@ -318,12 +220,12 @@ class SquealPrediction:
     linearisation: Linearisation
 
 
-def predict(case: SquealCase, workers: int | None = None) -> SquealPrediction:
+def predict(case: CaseBatch, workers: int | None = None) -> SquealPrediction:
     """Predict squeal occurrence, amplitude and SPL for every case of a batch.
 
     Parameters
     ----------
-    case : SquealCase
+    case : CaseBatch
         The batch.
     workers : int, optional
         Threads for a large one-dimensional batch (default: the number of cores). numpy
@@ -338,7 +240,17 @@ def predict(case: SquealCase, workers: int | None = None) -> SquealPrediction:
     -----
     The dominant mode is the one with the larger growth rate σ_i (19). Its amplitude solves
     the energy balance (23) with c_si and k_Fi of that mode; (24) is given beside it.
-    The scope checks of MODEL.md §5 become :class:`ScopeWarning` flags.
+    The scope checks of docs/MODEL.md §5 become :class:`ScopeWarning` flags.
+
+    Examples
+    --------
+    Table 1 without and with viscous coupling (θ_c = 0 and 0.16 rad); the paper: up to about
+    5 dB louder, at 1102 Hz:
+
+    >>> from domain.parameters import MEEHAN2020
+    >>> p = predict(CaseBatch.from_case(MEEHAN2020, contact_angle=[0.0, 0.16]))
+    >>> p.squeal, p.spl.round(1), p.frequency.round(0)
+    (array([ True,  True]), array([115.7, 121. ]), array([1102., 1102.]))
 
     References
     ----------
@@ -382,7 +294,7 @@ def _concatenate(parts: Sequence[_T]) -> _T:
     return type(first)(**values)
 
 
-def _predict(case: SquealCase) -> SquealPrediction:
+def _predict(case: CaseBatch) -> SquealPrediction:
     lin = linearise(case)
     c, modes = case, lin.modes
     dominant = np.argmax(lin.growth_rates, axis=-1)[..., None]
@@ -396,7 +308,7 @@ def _predict(case: SquealCase) -> SquealPrediction:
     frequency: Array = np.sqrt(pick(modes.eigenvalues)).real / (2 * np.pi)
     squeal = sigma > 0
     sliding = lin.nominal_creepage > c.critical_creep
-    ratio = amplitude.energy_balance_ratio(
+    limit_cycle = amplitude.ModalCreep(
         c_s,
         k_F,
         lin.slip_slope,
@@ -404,19 +316,12 @@ def _predict(case: SquealCase) -> SquealPrediction:
         lin.analytical_contact_parameter,
         c.rolling_speed,
     )
+    ratio = amplitude.energy_balance_ratio(limit_cycle)
     margin = amplitude.attack_margin(
         c.angle_of_attack, c.contact_angle, c.critical_creep, c.mode_angle
     )
     solved = amplitude.velocity_amplitude(ratio, c.rolling_speed, margin)
-    taylor = amplitude.velocity_amplitude_taylor(
-        c_s,
-        k_F,
-        lin.slip_slope,
-        lin.sliding_slope,
-        lin.analytical_contact_parameter,
-        c.rolling_speed,
-        margin,
-    )
+    taylor = amplitude.velocity_amplitude_taylor(limit_cycle, margin)
     status = np.select(
         [~squeal, ~sliding, ratio <= -np.pi, np.isfinite(solved)],
         [
@@ -437,7 +342,12 @@ def _predict(case: SquealCase) -> SquealPrediction:
         c.angle_of_attack, c.contact_angle, c.critical_creep, c.rolling_speed, c.mode_angle
     )
     f_np = coupling.non_proportionality(
-        c.wheel_mass, c.wheel_damping, lin.rail_mass, lin.rail_damping, c.mode_angle, modes.s
+        c.wheel_mass,
+        c.wheel_damping,
+        lin.structure.rail_mass,
+        lin.structure.rail_damping,
+        c.mode_angle,
+        modes.s,
     )
     W = ScopeWarning
     warnings = (
@@ -470,5 +380,11 @@ def _predict(case: SquealCase) -> SquealPrediction:
 
 
 def scope_warning_texts(flags: int) -> list[str]:
-    """The scope warnings of one case's flag word, in a fixed order."""
+    """The scope warnings of one case's flag word, in a fixed order.
+
+    Examples
+    --------
+    >>> scope_warning_texts(int(ScopeWarning.HIGH_SPL))
+    ['SPL above 125 dB: the analytical model loses accuracy (§3.4)']
+    """
     return [text for flag, text in SCOPE_WARNING_TEXT.items() if flags & flag]

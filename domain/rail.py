@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-Array = NDArray[np.float64]
+from domain.arrays import Array
 
 
 def rail_at_contact_angle(
@@ -31,7 +31,14 @@ def rail_at_contact_angle(
     -----
     .. math:: x_r(θ_c) = x_{rv} \cos^2 θ_c + x_{rl} \sin^2 θ_c   \quad (A.1)
 
-    applied alike to mass, damping and stiffness (rotated impedances, MODEL.md §7).
+    applied alike to mass, damping and stiffness (rotated impedances, docs/MODEL.md §7).
+
+    Examples
+    --------
+    The paper's rail mass at 0.16 rad (Table 1, §3.1):
+
+    >>> print(f"{rail_at_contact_angle(57.6, 14.4, 0.16):.2f} kg")
+    56.50 kg
 
     References
     ----------

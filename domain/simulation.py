@@ -18,6 +18,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from enum import IntEnum
 from typing import Any
 
 import numba
@@ -25,34 +26,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from domain._dop853_kernel import attempt, dense
-from domain._squeal_ode import (
-    _COSQ,
-    _CR,
-    _CW,
-    _DW,
-    _INV_MR,
-    _INV_MW,
-    _KH,
-    _KR,
-    _KW,
-    _KZ3,
-    _MR,
-    _MUS,
-    _MW,
-    _N,
-    _SINQ,
-    _U_PER_XI,
-    _V0,
-    _XI0,
-    _XI_PER_V,
-    N_PARAMS,
-    friction,
-    rhs,
-)
 from domain.amplitude import sound_pressure_level
-from domain.prediction import SquealCase
-
-Array = NDArray[np.float64]
+from domain.arrays import Array
+from domain.batch import CaseBatch
+from domain.creep import nominal_creepage
+from domain.equations_of_motion import N_PARAMS, Param, contact_forces, rhs
 
 #: Columns of the sampled history.
 CHANNELS = (
@@ -81,6 +59,42 @@ _MAX_FACTOR = 10.0
 OK, STEP_TOO_SMALL, NON_FINITE = 0, 1, 2
 
 
+class State(IntEnum):
+    """Slots of a run's integrator state row, kept between chunks."""
+
+    WHEEL_DISPLACEMENT = 0  #: y_w [m]
+    WHEEL_VELOCITY = 1  #: ẏ_w [m/s]
+    RAIL_DISPLACEMENT = 2  #: y_r [m]
+    RAIL_VELOCITY = 3  #: ẏ_r [m/s]
+    DERIVATIVE = 4  #: f(y) at the current point, four slots from here (FSAL)
+    TIME = 8  #: t [s]
+    STEP = 9  #: the next step size to try [s]
+    NEXT_SAMPLE = 10  #: index of the next output sample
+    STEPS = 11  #: accepted steps so far
+    REJECTED = 12  #: rejected steps so far
+    LAST_ERROR = 13  #: error norm of the last accepted step
+
+
+N_STATE = 14
+
+#: Least samples per period of the bare wheel mode for the measures to hold.
+MIN_SAMPLES_PER_PERIOD = 8
+#: Most samples one run may hold (7 channels of float64: about 110 MB).
+MAX_SAMPLES = 2_000_000
+#: Largest duration of one run [s].
+MAX_DURATION = 60.0
+
+
+class SimulationInputError(ValueError):
+    """A case or run setting the engine cannot integrate; ``parameter`` names it (a field of
+    :class:`domain.batch.CaseBatch` or a keyword of :func:`simulate`)."""
+
+    def __init__(self, parameter: str, message: str) -> None:
+        super().__init__(f"{parameter}: {message}")
+        self.parameter = parameter
+        self.message = message
+
+
 @numba.njit(cache=True, inline="always")
 def _shrink(error: float) -> float:
     """0.9 error^(-1/8), the DOP853 step factor, by three square roots (cheaper than pow)."""
@@ -96,16 +110,12 @@ def _derive(
         p = params[i]
         for k in range(counts[i]):
             row = samples[i, k]
-            f_n = p[_KH] * (row[0] * p[_SINQ] - row[2])
-            xi = p[_XI0] + p[_XI_PER_V] * row[1]
-            row[4] = f_n
-            row[5] = p[_DW] * friction(xi, p) * (p[_N] + f_n)
-            row[6] = xi
+            row[4], row[6], row[5] = contact_forces(row[0], row[1], row[2], p)
 
 
 @numba.njit(cache=True, fastmath={"contract"})
 def _advance(
-    state: NDArray[np.float64],  # (y(4), f(4), t, h, next sample, steps, rejected, error)
+    state: NDArray[np.float64],  # the slots of State
     t_stop: float,
     sample_dt: float,
     p: NDArray[np.float64],
@@ -118,19 +128,21 @@ def _advance(
     Hairer's DOP853 step-size control (as SciPy's ``DOP853``) around the unrolled step of
     :mod:`domain._dop853_kernel`; samples come from the 7th-order dense output.
     """
-    y0, y1, y2, y3 = state[0], state[1], state[2], state[3]
-    f0, f1, f2, f3 = state[4], state[5], state[6], state[7]
-    t = state[8]
-    h_abs = state[9]
-    k_next = int(state[10])
-    steps = state[11]
-    rejected = state[12]
+    y0, y1 = state[State.WHEEL_DISPLACEMENT], state[State.WHEEL_VELOCITY]
+    y2, y3 = state[State.RAIL_DISPLACEMENT], state[State.RAIL_VELOCITY]
+    d = State.DERIVATIVE
+    f0, f1, f2, f3 = state[d], state[d + 1], state[d + 2], state[d + 3]
+    t = state[State.TIME]
+    h_abs = state[State.STEP]
+    k_next = int(state[State.NEXT_SAMPLE])
+    steps = state[State.STEPS]
+    rejected = state[State.REJECTED]
     n_samples = samples.shape[0]
     K = np.empty((16, 4))
     F = np.empty((7, 4))
     yv = np.empty(4)
     status = OK
-    error_before = state[13]
+    error_before = state[State.LAST_ERROR]
     while t < t_stop:
         min_step = 20.0 * _EPS * max(abs(t), 1e-300)  # ten ulp of t (SciPy's bound), cheaply
         if h_abs < min_step:
@@ -170,13 +182,13 @@ def _advance(
         if k_next < n_samples and k_next * sample_dt <= t_new:
             yv[0], yv[1], yv[2], yv[3] = y0, y1, y2, y3
             dense(yv, h, p, K, F)
-            d = (n0 - y0, n1 - y1, n2 - y2, n3 - y3)
+            dy = (n0 - y0, n1 - y1, n2 - y2, n3 - y3)
             fo = (f0, f1, f2, f3)
             fn = (g0, g1, g2, g3)
             for j in range(4):
-                F[0, j] = d[j]
-                F[1, j] = h * fo[j] - d[j]
-                F[2, j] = 2.0 * d[j] - h * (fn[j] + fo[j])
+                F[0, j] = dy[j]
+                F[1, j] = h * fo[j] - dy[j]
+                F[2, j] = 2.0 * dy[j] - h * (fn[j] + fo[j])
             while k_next < n_samples and k_next * sample_dt <= t_new:
                 x = (k_next * sample_dt - t) / h
                 for j in range(4):
@@ -189,14 +201,15 @@ def _advance(
         t = t_new
         y0, y1, y2, y3 = n0, n1, n2, n3
         f0, f1, f2, f3 = g0, g1, g2, g3
-    state[0], state[1], state[2], state[3] = y0, y1, y2, y3
-    state[4], state[5], state[6], state[7] = f0, f1, f2, f3
-    state[8] = t
-    state[9] = h_abs
-    state[10] = k_next
-    state[11] = steps
-    state[12] = rejected
-    state[13] = error_before
+    state[State.WHEEL_DISPLACEMENT], state[State.WHEEL_VELOCITY] = y0, y1
+    state[State.RAIL_DISPLACEMENT], state[State.RAIL_VELOCITY] = y2, y3
+    state[d], state[d + 1], state[d + 2], state[d + 3] = f0, f1, f2, f3
+    state[State.TIME] = t
+    state[State.STEP] = h_abs
+    state[State.NEXT_SAMPLE] = k_next
+    state[State.STEPS] = steps
+    state[State.REJECTED] = rejected
+    state[State.LAST_ERROR] = error_before
     return status
 
 
@@ -216,37 +229,58 @@ def _advance_batch(
             status[i] = _advance(states[i], t_stop, sample_dt[i], params[i], rtol, atol, samples[i])
 
 
-def kernel_parameters(case: SquealCase) -> Array:
-    """The kernel's parameter rows, shape (n, 19), of a one-dimensional batch.
+def check_case(batch: CaseBatch) -> None:
+    """Refuse what the engine cannot integrate.
 
     Raises
     ------
-    ValueError
+    SimulationInputError
         Where cos q or cos θ_c vanishes: the creepage (6) divides by both.
     """
-    c = case
-    if np.any(np.cos(c.mode_angle) <= 1e-9) or np.any(np.cos(c.contact_angle) <= 1e-9):
-        raise ValueError("the simulation needs mode and contact angles below π/2")
+    for name in ("contact_angle", "mode_angle"):  # q defaults to θ_c: name θ_c first
+        if np.any(np.cos(getattr(batch, name)) <= 1e-9):
+            raise SimulationInputError(name, "the simulation needs an angle below π/2 rad")
+
+
+def kernel_parameters(batch: CaseBatch) -> Array:
+    """The kernel's parameter rows, shape (n, :data:`N_PARAMS`), of a batch (flattened).
+
+    Raises
+    ------
+    SimulationInputError
+        See :func:`check_case`.
+
+    Examples
+    --------
+    >>> from domain.parameters import MEEHAN2020
+    >>> p = kernel_parameters(CaseBatch.from_case(MEEHAN2020))
+    >>> p.shape == (1, N_PARAMS), float(p[0, Param.SLIDING_DIRECTION])
+    (True, -1.0)
+    """
+    check_case(batch)
+    c = batch
     p = np.empty((c.wheel_mass.size, N_PARAMS))
-    p[:, _MW] = c.wheel_mass.ravel()
-    p[:, _CW] = c.wheel_damping.ravel()
-    p[:, _KW] = c.wheel_stiffness.ravel()
-    p[:, _MR] = c.rail_mass.ravel()
-    p[:, _CR] = c.rail_damping.ravel()
-    p[:, _KR] = c.rail_stiffness.ravel()
-    p[:, _KH] = c.contact_stiffness.ravel()
-    p[:, _SINQ] = np.sin(c.mode_angle).ravel()
-    p[:, _COSQ] = np.cos(c.mode_angle).ravel()
-    p[:, _DW] = c.sliding_direction.ravel()
-    p[:, _N] = c.normal_load.ravel()
-    p[:, _MUS] = c.static_friction.ravel()
-    p[:, _KZ3] = c.contact_parameter.ravel()
-    p[:, _V0] = c.rolling_speed.ravel()
-    p[:, _XI0] = (c.angle_of_attack / np.cos(c.contact_angle)).ravel()
-    p[:, _INV_MW] = 1.0 / p[:, _MW]
-    p[:, _INV_MR] = 1.0 / p[:, _MR]
-    p[:, _XI_PER_V] = p[:, _DW] / (p[:, _COSQ] * p[:, _V0])
-    p[:, _U_PER_XI] = p[:, _KZ3] / p[:, _N]
+    p[:, Param.WHEEL_MASS] = c.wheel_mass.ravel()
+    p[:, Param.WHEEL_DAMPING] = c.wheel_damping.ravel()
+    p[:, Param.WHEEL_STIFFNESS] = c.wheel_stiffness.ravel()
+    p[:, Param.RAIL_MASS] = c.rail_mass.ravel()
+    p[:, Param.RAIL_DAMPING] = c.rail_damping.ravel()
+    p[:, Param.RAIL_STIFFNESS] = c.rail_stiffness.ravel()
+    p[:, Param.CONTACT_STIFFNESS] = c.contact_stiffness.ravel()
+    p[:, Param.SIN_MODE_ANGLE] = np.sin(c.mode_angle).ravel()
+    p[:, Param.COS_MODE_ANGLE] = np.cos(c.mode_angle).ravel()
+    p[:, Param.SLIDING_DIRECTION] = c.sliding_direction.ravel()
+    p[:, Param.NORMAL_LOAD] = c.normal_load.ravel()
+    p[:, Param.STATIC_FRICTION] = c.static_friction.ravel()
+    p[:, Param.CONTACT_PARAMETER] = c.contact_parameter.ravel()
+    p[:, Param.ROLLING_SPEED] = c.rolling_speed.ravel()
+    p[:, Param.NOMINAL_CREEPAGE] = nominal_creepage(c.angle_of_attack, c.contact_angle).ravel()
+    p[:, Param.INVERSE_WHEEL_MASS] = 1.0 / p[:, Param.WHEEL_MASS]
+    p[:, Param.INVERSE_RAIL_MASS] = 1.0 / p[:, Param.RAIL_MASS]
+    p[:, Param.CREEPAGE_PER_VELOCITY] = p[:, Param.SLIDING_DIRECTION] / (
+        p[:, Param.COS_MODE_ANGLE] * p[:, Param.ROLLING_SPEED]
+    )
+    p[:, Param.NORMALISED_PER_CREEPAGE] = p[:, Param.CONTACT_PARAMETER] / p[:, Param.NORMAL_LOAD]
     return p
 
 
@@ -254,15 +288,57 @@ def kernel_parameters(case: SquealCase) -> Array:
 SAMPLES_PER_PERIOD = 20
 
 
-def wheel_frequency(case: SquealCase) -> Array:
-    """Natural frequency of the bare wheel mode, √(k_w/m_w)/2π [Hz]."""
-    result: Array = np.sqrt(case.wheel_stiffness / case.wheel_mass) / (2 * np.pi)
+def wheel_frequency(batch: CaseBatch) -> Array:
+    """Natural frequency of the bare wheel mode, √(k_w/m_w)/2π [Hz].
+
+    Examples
+    --------
+    >>> from domain.parameters import MEEHAN2020
+    >>> wheel_frequency(CaseBatch.from_case(MEEHAN2020)).round(1)
+    array([1101.7])
+    """
+    result: Array = np.sqrt(batch.wheel_stiffness / batch.wheel_mass) / (2 * np.pi)
     return result
 
 
-def default_sample_rate(case: SquealCase) -> Array:
+def default_sample_rate(batch: CaseBatch) -> Array:
     """:data:`SAMPLES_PER_PERIOD` samples per period of the bare wheel mode [Hz]."""
-    result: Array = SAMPLES_PER_PERIOD * wheel_frequency(case)
+    result: Array = SAMPLES_PER_PERIOD * wheel_frequency(batch)
+    return result
+
+
+def run_sample_rate(
+    batch: CaseBatch, duration: float, sample_rate: float | Array | None = None
+) -> Array:
+    """The output rate of each run [Hz], checked against what the measures need.
+
+    Raises
+    ------
+    SimulationInputError
+        For a duration outside (0, :data:`MAX_DURATION`] s, a rate below
+        :data:`MIN_SAMPLES_PER_PERIOD` samples per wheel period, or more than
+        :data:`MAX_SAMPLES` samples in a run.
+    """
+    if not (math.isfinite(duration) and 0 < duration <= MAX_DURATION):
+        raise SimulationInputError("duration", f"{duration!r} s is outside (0, {MAX_DURATION:g}] s")
+    natural = wheel_frequency(batch).ravel()
+    rate = (
+        SAMPLES_PER_PERIOD * natural
+        if sample_rate is None
+        else np.broadcast_to(np.asarray(sample_rate, float), natural.shape).copy()
+    )
+    least = MIN_SAMPLES_PER_PERIOD * natural
+    if np.any(~(rate >= least)):
+        raise SimulationInputError(
+            "sample_rate",
+            f"at least {MIN_SAMPLES_PER_PERIOD} samples per wheel period are needed: "
+            f">= {float(least.max()):.6g} Hz",
+        )
+    if np.any(duration * rate > MAX_SAMPLES):
+        raise SimulationInputError(
+            "sample_rate", f"duration x sample_rate exceeds {MAX_SAMPLES:,} samples"
+        )
+    result: Array = rate
     return result
 
 
@@ -303,8 +379,9 @@ class SimulationResult:
         Accepted and rejected integrator steps.
     status : str
         ``"ok"``, ``"step_too_small"`` or ``"non_finite"`` (the run diverged).
-    cpu_time : float
-        Wall time of the integration [s].
+    wall_time : float
+        Wall time of the integration [s]; for a run of :func:`simulate_batch`, of the whole
+        batch, whose runs share the cores.
     """
 
     time: Array
@@ -324,7 +401,7 @@ class SimulationResult:
     steps: int
     rejected_steps: int
     status: str
-    cpu_time: float
+    wall_time: float
 
     def channel(self, name: str) -> Array:
         result: Array = self.history[:, CHANNELS.index(name)]
@@ -335,7 +412,7 @@ _STATUS = {OK: "ok", STEP_TOO_SMALL: "step_too_small", NON_FINITE: "non_finite"}
 
 
 def simulate(
-    case: SquealCase,
+    case: CaseBatch,
     duration: float = 3.0,
     initial_velocity: float = 0.02,
     sample_rate: float | None = None,
@@ -349,7 +426,7 @@ def simulate(
 
     Parameters
     ----------
-    case : SquealCase
+    case : CaseBatch
         One case (size 1).
     duration : float
         Physical time [s].
@@ -379,7 +456,18 @@ def simulate(
         m_r \ddot y_r + c_r \dot y_r + k_r y_r = F_N   \quad (1), (2)
 
     with F_N = k_H (y_w sin q − y_r) (3), F_f = d_w μ(ξ)(N + F_N) (4), the de Beer μ (5) and
-    ξ = (V_c/cos θ_c + d_w ẏ_w / cos q)/V_0 (6).
+    ξ = (V_c/cos θ_c + d_w ẏ_w / cos q)/V_0 (6), written once in
+    :mod:`domain.equations_of_motion`.
+
+    Examples
+    --------
+    Table 1 at the contact angle 0.16 rad squeals at 1102 Hz in the paper's simulation
+    (§3.1, Fig. 6a):
+
+    >>> from domain.parameters import MEEHAN2020_VISCOUS
+    >>> run = simulate(CaseBatch.from_case(MEEHAN2020_VISCOUS), duration=1.5)
+    >>> print(f"{run.frequency:.0f} Hz, settled: {run.settled}")
+    1102 Hz, settled: True
 
     References
     ----------
@@ -394,7 +482,7 @@ def simulate(
 
 
 def simulate_batch(
-    case: SquealCase,
+    case: CaseBatch,
     duration: float = 3.0,
     initial_velocity: float = 0.02,
     sample_rate: float | Array | None = None,
@@ -408,25 +496,22 @@ def simulate_batch(
 
     The same as :func:`simulate` case by case; returns None when stopped.
     """
-    if duration <= 0 or not math.isfinite(duration):
-        raise ValueError("duration must be positive and finite")
+    rate = run_sample_rate(case, duration, sample_rate)
     params = kernel_parameters(case)
     n = params.shape[0]
-    rate = (
-        default_sample_rate(case).ravel()
-        if sample_rate is None
-        else np.broadcast_to(np.asarray(sample_rate, float), (n,))
-    )
     sample_dt = 1.0 / rate
     n_samples = math.floor(duration * rate.max() + 1e-9) + 1
     counts = np.floor(duration * rate + 1e-9).astype(np.int64) + 1
     samples = np.empty((n, n_samples, N_CHANNELS))
-    states = np.zeros((n, 14))
-    states[:, 1] = initial_velocity
+    states = np.zeros((n, N_STATE))
+    states[:, State.WHEEL_VELOCITY] = initial_velocity
+    d = State.DERIVATIVE
     for i in range(n):
-        states[i, 4:8] = rhs(states[i, 0], states[i, 1], states[i, 2], states[i, 3], params[i])
+        states[i, d : d + 4] = rhs(0.0, initial_velocity, 0.0, 0.0, params[i])
     # First step: a twentieth of the wheel period, refined at once by the error control.
-    states[:, 9] = 0.05 / np.sqrt(params[:, _KW] / params[:, _MW])
+    states[:, State.STEP] = 0.05 / np.sqrt(
+        params[:, Param.WHEEL_STIFFNESS] / params[:, Param.WHEEL_MASS]
+    )
     status = np.zeros(n, dtype=np.int64)
     start = time.perf_counter()
     t = 0.0
@@ -444,7 +529,7 @@ def simulate_batch(
         if np.all(status != OK):
             break
     elapsed = time.perf_counter() - start
-    reached = states[:, 10].astype(np.int64)
+    reached = states[:, State.NEXT_SAMPLE].astype(np.int64)
     for i in range(n):
         samples[i, reached[i] :] = np.nan  # not reached: a run that stopped early
     _derive(samples, params, reached)
@@ -456,22 +541,84 @@ def simulate_batch(
             case,
             i,
             int(status[i]),
-            int(states[i, 11]),
-            int(states[i, 12]),
-            elapsed / n,
+            int(states[i, State.STEPS]),
+            int(states[i, State.REJECTED]),
+            elapsed,
         )
         for i in range(n)
     ]
 
 
+def simulate_reference(
+    batch: CaseBatch,
+    duration: float = 3.0,
+    initial_velocity: float = 0.02,
+    rtol: float = 1e-10,
+    atol: float = 1e-13,
+) -> SimulationResult:
+    """The same run as :func:`simulate` by SciPy's ``solve_ivp(method="DOP853")``.
+
+    The cross-check of the engine: an independent integrator on the same equations of
+    motion (the compiled right-hand side, called from Python once per stage), sampled at the
+    same times and measured by the same function. Many times slower than :func:`simulate`.
+
+    Examples
+    --------
+    >>> from domain.parameters import MEEHAN2020_VISCOUS
+    >>> batch = CaseBatch.from_case(MEEHAN2020_VISCOUS)
+    >>> ref = simulate_reference(batch, duration=0.3, rtol=1e-8, atol=1e-11)
+    >>> run = simulate(batch, duration=0.3)
+    >>> bool(abs(run.history[-1, 1] - ref.history[-1, 1]) < 1e-6)
+    True
+    """
+    from scipy.integrate import solve_ivp  # the engine itself never needs SciPy's integrator
+
+    p = kernel_parameters(batch)[0]
+    rate = float(run_sample_rate(batch, duration)[0])
+    times = np.arange(math.floor(duration * rate + 1e-9) + 1) / rate
+
+    def derivative(t: float, y: Array) -> tuple[float, float, float, float]:
+        return rhs(y[0], y[1], y[2], y[3], p)
+
+    start = time.perf_counter()
+    solution = solve_ivp(
+        derivative,
+        (0.0, times[-1]),
+        [0.0, initial_velocity, 0.0, 0.0],
+        method="DOP853",
+        rtol=rtol,
+        atol=atol,
+        t_eval=times,
+    )
+    wall = time.perf_counter() - start
+    samples = np.empty((times.size, N_CHANNELS))
+    samples[:, :4] = solution.y.T
+    _derive(samples[None], p[None], np.array([times.size]))
+    status = OK if solution.success else STEP_TOO_SMALL
+    return _measure(samples, 1.0 / rate, p, batch, 0, status, int(solution.nfev), 0, wall)
+
+
 def measure_history(
-    history: Array, sample_rate: float, case: SquealCase, index: int = 0
+    history: Array, sample_rate: float, case: CaseBatch, index: int = 0
 ) -> SimulationResult:
     """The squeal measures of a sampled history of case ``index`` (from any integrator).
 
     ``history`` has the :data:`CHANNELS` as columns, sampled from t = 0 at ``sample_rate``.
     The engine's own results are measured by this same function, so that a reference
     integration can be compared measure for measure.
+
+    Examples
+    --------
+    A steady 0.1 m/s oscillation at 1000 Hz:
+
+    >>> from domain.parameters import MEEHAN2020
+    >>> rate = 20_000.0
+    >>> t = np.arange(20_001) / rate
+    >>> history = np.zeros((t.size, len(CHANNELS)))
+    >>> history[:, CHANNELS.index("wheel_velocity")] = 0.1 * np.sin(2 * np.pi * 1000 * t)
+    >>> m = measure_history(history, rate, CaseBatch.from_case(MEEHAN2020))
+    >>> print(f"{m.velocity_amplitude:.4f} m/s, {m.frequency:.2f} Hz, {m.spl:.1f} dB")
+    0.1000 m/s, 1000.00 Hz, 110.0 dB
     """
     params = kernel_parameters(case)[index]
     return _measure(
@@ -498,27 +645,27 @@ def _measure(
     samples: Array,
     dt: float,
     p: Array,
-    case: SquealCase,
+    case: CaseBatch,
     index: int,
     status: int,
     steps: int,
     rejected: int,
-    cpu_time: float,
+    wall_time: float,
 ) -> SimulationResult:
     valid = np.isfinite(samples[:, 1])
     samples = samples[valid] if not valid.all() else samples
     t = np.arange(samples.shape[0]) * dt
     v = samples[:, 1]
     nan = float("nan")
-    period = 2 * np.pi / math.sqrt(p[_KW] / p[_MW])
+    period = 2 * np.pi / math.sqrt(p[Param.WHEEL_STIFFNESS] / p[Param.WHEEL_MASS])
     first_cycle = t >= period
     xi = samples[first_cycle, 6] if first_cycle.any() else samples[:, 6]
     spl_offset = float(case.spl_offset.ravel()[index])
     xi_c = float(case.critical_creep.ravel()[index])
     min_xi, max_xi = (float(xi.min()), float(xi.max())) if xi.size else (nan, nan)
-    nominal_sign = 1.0 if p[_XI0] >= 0 else -1.0
+    nominal_sign = 1.0 if p[Param.NOMINAL_CREEPAGE] >= 0 else -1.0
     reverse = bool(xi.size and (nominal_sign * xi).min() < -xi_c)
-    contact_loss = bool(np.any(p[_N] + samples[:, 4] < 0))
+    contact_loss = bool(np.any(p[Param.NORMAL_LOAD] + samples[:, 4] < 0))
     peaks_at, peaks = _refined_extrema(v, 1.0)
     troughs_at, troughs = _refined_extrema(v, -1.0)
     cycles = min(peaks.size, troughs.size)
@@ -528,7 +675,7 @@ def _measure(
         steps=steps,
         rejected_steps=rejected,
         status=_STATUS.get(status, "error"),
-        cpu_time=cpu_time,
+        wall_time=wall_time,
         min_creepage=min_xi,
         max_creepage=max_xi,
         reverse_sliding=reverse,
@@ -607,12 +754,20 @@ def _growth_rate(times: Array, amplitude: Array, steady: float, period: float) -
 
 __all__ = [
     "CHANNELS",
+    "MAX_DURATION",
+    "MAX_SAMPLES",
+    "MIN_SAMPLES_PER_PERIOD",
     "SAMPLES_PER_PERIOD",
+    "SimulationInputError",
     "SimulationResult",
+    "State",
+    "check_case",
     "default_sample_rate",
     "kernel_parameters",
     "measure_history",
+    "run_sample_rate",
     "simulate",
     "simulate_batch",
+    "simulate_reference",
     "wheel_frequency",
 ]

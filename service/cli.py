@@ -50,13 +50,13 @@ def read_case(args: argparse.Namespace) -> dict[str, Any]:
 
 def _predict(args: argparse.Namespace) -> int:
     from domain.prediction import predict
-    from service import cases
+    from service import case_input
     from service.problems import ProblemError
-    from service.results import encode, prediction_records
+    from service.responses import encode, prediction_records
 
     body = json.dumps(read_case(args)).encode()
     try:
-        result = prediction_records(predict(cases.case_from_json(body)))[0]
+        result = prediction_records(predict(case_input.case_from_json(body)))[0]
     except ProblemError as exc:
         error = {"status": exc.status, "detail": exc.detail, "errors": exc.errors}
         print(json.dumps(error, indent=2), file=sys.stderr)
@@ -71,15 +71,16 @@ def _serve(args: argparse.Namespace) -> int:
 
     import uvicorn
 
-    from service.jobs import queue
+    from service.jobs.huey_app import job_queue, recover
+    from service.jobs.worker_process import run_consumer
 
     settings = get_settings()
     workers = args.workers or settings.workers
-    requeued = queue.recover()
+    requeued = recover()
     if requeued:
         print(f"squeal: {requeued} queued or interrupted job(s) queued again", file=sys.stderr)
     consumer = multiprocessing.get_context("fork").Process(
-        target=queue.run_consumer, args=(workers,), name="squeal-workers"
+        target=run_consumer, args=(job_queue().huey, workers), name="squeal-workers"
     )
     consumer.start()
     try:

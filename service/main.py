@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import FastAPI
 
-from service import openapi_spec, problems, runtime
+from service import allocator, openapi_spec, problems
 from service.routers import predict, presets, simulate, stability
 
 TAGS = [
@@ -17,7 +17,7 @@ TAGS = [
 
 
 def create_app() -> FastAPI:
-    runtime.tune_memory_allocator()
+    allocator.tune_memory_allocator()
     app = FastAPI(
         title="Wheel squeal prediction",
         version="0.1.0",

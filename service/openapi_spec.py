@@ -32,6 +32,13 @@ def problem_responses(*codes: int) -> dict[int | str, dict[str, Any]]:
     }
 
 
+#: The OpenAPI extras of an operation that reads one case body (/predict, /stability).
+CASE_OPERATION: dict[str, Any] = {
+    "openapi_extra": request_body(Case),
+    "responses": problem_responses(400, 404, 413, 415, 422),
+}
+
+
 def install(app: FastAPI) -> None:
     """Add the self-read request bodies' schemas to the generated components."""
 

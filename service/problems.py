@@ -41,39 +41,25 @@ class ProblemError(Exception):
         self.errors = list(errors) if errors else None
         self.title = title or _TITLES.get(status, "Error")
 
+    def body(self, instance: str | None = None) -> dict[str, Any]:
+        """The problem document (RFC 9457 members, and ``errors`` where fields are named)."""
+        document: dict[str, Any] = {
+            "type": "about:blank",
+            "title": self.title,
+            "status": self.status,
+            "detail": self.detail,
+        }
+        if instance is not None:
+            document["instance"] = instance
+        if self.errors:
+            document["errors"] = self.errors
+        return document
 
-def problem_body(
-    status: int,
-    detail: str,
-    instance: str | None = None,
-    errors: list[dict[str, str]] | None = None,
-    title: str | None = None,
-) -> dict[str, Any]:
-    body: dict[str, Any] = {
-        "type": "about:blank",
-        "title": title or _TITLES.get(status, "Error"),
-        "status": status,
-        "detail": detail,
-    }
-    if instance is not None:
-        body["instance"] = instance
-    if errors:
-        body["errors"] = errors
-    return body
-
-
-def problem_response(
-    status: int,
-    detail: str,
-    instance: str | None = None,
-    errors: list[dict[str, str]] | None = None,
-    title: str | None = None,
-) -> Response:
-    return Response(
-        orjson.dumps(problem_body(status, detail, instance, errors, title)),
-        status_code=status,
-        media_type=PROBLEM_JSON,
-    )
+    def response(self, instance: str | None = None) -> Response:
+        """The problem as an application/problem+json response."""
+        return Response(
+            orjson.dumps(self.body(instance)), status_code=self.status, media_type=PROBLEM_JSON
+        )
 
 
 def field_path(loc: Iterable[Any], prefix: Sequence[Any] = ()) -> str:
@@ -108,23 +94,21 @@ def install(app: FastAPI) -> None:
 
     @app.exception_handler(ProblemError)
     async def _problem(request: Request, exc: ProblemError) -> Response:
-        return problem_response(exc.status, exc.detail, request.url.path, exc.errors, exc.title)
+        return exc.response(request.url.path)
 
     @app.exception_handler(RequestValidationError)
     async def _request_validation(request: Request, exc: RequestValidationError) -> Response:
-        p = from_validation_errors(exc.errors())
-        return problem_response(p.status, p.detail, request.url.path, p.errors)
+        return from_validation_errors(exc.errors()).response(request.url.path)
 
     @app.exception_handler(ValidationError)
     async def _validation(request: Request, exc: ValidationError) -> Response:
-        p = from_validation_errors(exc.errors())
-        return problem_response(p.status, p.detail, request.url.path, p.errors)
+        return from_validation_errors(exc.errors()).response(request.url.path)
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException) -> Response:
         detail = exc.detail if isinstance(exc.detail, str) else str(exc.detail)
-        return problem_response(exc.status_code, detail, request.url.path)
+        return ProblemError(exc.status_code, detail).response(request.url.path)
 
     @app.exception_handler(Exception)
     async def _unexpected(request: Request, exc: Exception) -> Response:
-        return problem_response(500, "The service failed on this request.", request.url.path)
+        return ProblemError(500, "The service failed on this request.").response(request.url.path)

@@ -1,13 +1,64 @@
-"""Request and response bodies. Field names are a contract; units are SI, in descriptions."""
+"""Request and response bodies. Field names are a contract; units are SI, in descriptions.
+
+The labels of coded answers (regime, coupling effect, amplitude status, scope warnings, wheel
+position) are the names of the domain's code enums, in lower case: :func:`labels` derives
+them, so the domain's codes and the schema's choices cannot drift apart.
+"""
 
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from enum import IntEnum, IntFlag
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from domain.batch import WheelPosition
+from domain.coupling import CouplingEffect, Regime
+from domain.prediction import AmplitudeStatus, ScopeWarning
+from service.jobs.status import JobStatus
+
 _PI_2 = math.pi / 2
+
+
+def labels(codes: type[IntEnum] | type[IntFlag]) -> dict[int, str]:
+    """Code → label of a domain code enum: the member names in lower case (a flag enum's
+    zero member sets no flag and has no label)."""
+    return {
+        int(m): m.name.lower()
+        for m in codes
+        if m.name is not None and not (issubclass(codes, IntFlag) and int(m) == 0)
+    }
+
+
+REGIME_LABELS = labels(Regime)
+EFFECT_LABELS = labels(CouplingEffect)
+AMPLITUDE_STATUS_LABELS = labels(AmplitudeStatus)
+WARNING_LABELS = labels(ScopeWarning)
+POSITION_LABELS = {int(p): p.label for p in WheelPosition}
+
+if TYPE_CHECKING:  # the Literals below are built from the tables at run time
+    RegimeLabel: TypeAlias = str
+    EffectLabel: TypeAlias = str
+    AmplitudeStatusLabel: TypeAlias = str
+    WarningLabel: TypeAlias = str
+    PositionLabel: TypeAlias = str
+else:
+    RegimeLabel = Literal[tuple(REGIME_LABELS.values())]
+    EffectLabel = Literal[tuple(EFFECT_LABELS.values())]
+    AmplitudeStatusLabel = Literal[tuple(AMPLITUDE_STATUS_LABELS.values())]
+    WarningLabel = Literal[tuple(WARNING_LABELS.values())]
+    PositionLabel = Literal[tuple(POSITION_LABELS.values())]
+
+#: Why a rail given in both forms is refused (the schema's and the fast path's words).
+RAIL_FORMS_MESSAGE = (
+    "give the rail either as mass/damping/stiffness or as vertical/lateral, not both"
+)
+
+
+def _angle(description: str, note: str = "") -> Any:
+    """An angle field [rad] in [0, π/2]: the description says which angle, the note more."""
+    return _num(f"{description} [rad], in [0, π/2].{note}", ge=0, le=_PI_2)
 
 
 def _num(description: str, **constraints: Any) -> Any:
@@ -25,16 +76,14 @@ class Wheel(_Input):
     mass: float | None = _num("Wheel modal mass m_w [kg].", gt=0)
     damping: float | None = _num("Wheel modal damping c_w [N·s/m].", ge=0)
     stiffness: float | None = _num("Wheel modal stiffness k_w [N/m].", gt=0)
-    position: Literal["leading_outer", "leading_inner"] | None = Field(
+    position: PositionLabel | None = Field(
         default=None,
         description="Wheel in the curve: leading_outer (sliding direction d_w = -1) or "
         "leading_inner (d_w = +1).",
     )
-    mode_angle: float | None = _num(
-        "Angle q between the wheel mode direction and the contact plane [rad], in [0, π/2]. "
-        "Absent: q equals the contact angle (axial wheel mode).",
-        ge=0,
-        le=_PI_2,
+    mode_angle: float | None = _angle(
+        "Angle q between the wheel mode direction and the contact plane",
+        " Absent: q equals the contact angle (axial wheel mode).",
     )
 
 
@@ -60,9 +109,7 @@ class Rail(_Input):
     def _one_form(self) -> Rail:
         flat = (self.mass, self.damping, self.stiffness) != (None, None, None)
         if flat and (self.vertical is not None or self.lateral is not None):
-            raise ValueError(
-                "give the rail either as mass/damping/stiffness or as vertical/lateral, not both"
-            )
+            raise ValueError(RAIL_FORMS_MESSAGE)
         return self
 
 
@@ -71,10 +118,8 @@ class Contact(_Input):
 
     stiffness: float | None = _num("Hertzian contact stiffness k_H [N/m].", gt=0)
     normal_load: float | None = _num("Nominal normal load N [N].", gt=0)
-    angle: float | None = _num(
-        "Contact angle θ_c between the lateral direction and the contact plane [rad], in [0, π/2].",
-        ge=0,
-        le=_PI_2,
+    angle: float | None = _angle(
+        "Contact angle θ_c between the lateral direction and the contact plane"
     )
 
 
@@ -96,7 +141,7 @@ class Creep(_Input):
 class Operation(_Input):
     """Curving condition."""
 
-    angle_of_attack: float | None = _num("Angle of attack θ_A [rad], in [0, π/2].", ge=0, le=_PI_2)
+    angle_of_attack: float | None = _angle("Angle of attack θ_A")
     rolling_speed: float | None = _num("Rolling speed V_0 [m/s].", gt=0)
 
 
@@ -175,14 +220,7 @@ class CreepState(_Output):
 
 
 class ScopeIssue(_Output):
-    code: Literal[
-        "reverse_sliding",
-        "high_spl",
-        "non_proportional_damping",
-        "slip_region",
-        "unbounded",
-        "stiffness_coupling",
-    ]
+    code: WarningLabel
     message: str
 
 
@@ -190,7 +228,7 @@ class Scope(_Output):
     within_creep_model: bool = Field(
         description="The amplitude is a number inside the bilinear creep model's range."
     )
-    amplitude_status: Literal["solved", "no_squeal", "slip_region", "unbounded"] = Field(
+    amplitude_status: AmplitudeStatusLabel = Field(
         description="Why velocity_amplitude is what it is."
     )
     non_proportionality: float | None = Field(
@@ -200,10 +238,6 @@ class Scope(_Output):
         description="Amplitude at which the creep reaches reverse full sliding [m/s]."
     )
     warnings: list[ScopeIssue]
-
-
-Regime = Literal["uncoupled", "viscous_coupling", "stiffness_coupling"]
-Effect = Literal["none", "amplifying", "decaying"]
 
 
 class Prediction(_Output):
@@ -221,8 +255,8 @@ class Prediction(_Output):
     frequency: float = Field(description="Frequency of the dominant mode [Hz].")
     growth_rate: float = Field(description="Growth rate σ of the dominant mode (19) [1/s].")
     mode: int = Field(description="Dominant mode, 1 (wheel branch) or 2.")
-    regime: Regime
-    coupling_effect: Effect
+    regime: RegimeLabel
+    coupling_effect: EffectLabel
     modal_damping: float = Field(
         description="System modal damping c_si of the dominant mode, c_si- under stiffness "
         "coupling [N·s/m]."
@@ -241,7 +275,7 @@ class UncoupledFrequencies(_Output):
 
 
 class Mode(_Output):
-    index: int = Field(description="Mode number, 1 (wheel branch) or 2, as MODEL.md §3.")
+    index: int = Field(description="Mode number, 1 (wheel branch) or 2, as docs/MODEL.md §3.")
     frequency: float = Field(description="Re(√λ_i)/2π [Hz].")
     modal_mass: float = Field(description="Re(m_i) [kg].")
     modal_damping: float = Field(description="c_si, c_si- under stiffness coupling [N·s/m].")
@@ -278,8 +312,8 @@ class Optimum(_Output):
 
 
 class Stability(_Output):
-    regime: Regime
-    coupling_effect: Effect
+    regime: RegimeLabel
+    coupling_effect: EffectLabel
     discriminant: float = Field(description="D of (25) [rad⁴/s⁴].")
     coupling_factor: float = Field(description="f(μ, q) = sin q (sin q + d_w μ cos q) [-].")
     friction: float = Field(description="μ(ξ_o) in the coupling terms [-].")
@@ -351,7 +385,7 @@ class SimulationOutcome(_Output):
     sample_rate: float = Field(description="[Hz]")
     steps: int = Field(description="Accepted integrator steps.")
     rejected_steps: int = Field(description="Rejected integrator steps.")
-    cpu_time: float = Field(description="Integration wall time [s].")
+    wall_time: float = Field(description="Wall time of the integration [s].")
     history: History
 
 
@@ -360,9 +394,6 @@ class JobProblem(_Output):
     title: str
     status: int
     detail: str
-
-
-JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 
 
 class Job(_Output):

@@ -1,100 +1,92 @@
-"""Shared builders: the published parameter sets as domain batches."""
+"""Shared builders (the published parameter sets as domain batches) and fixtures."""
 
 from __future__ import annotations
 
 import os
-import tempfile
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Iterator
 from typing import Any
 
 import httpx
-
-# The service's job store and queue live in SQUEAL_DATA_DIR: keep the suite's out of the tree.
-os.environ.setdefault("SQUEAL_DATA_DIR", tempfile.mkdtemp(prefix="squeal-test-"))
-
 import numpy as np
 import pytest
+from hypothesis import settings
 
-from domain.prediction import SquealCase
+from domain.batch import CaseBatch
+from domain.parameters import MEEHAN2020, MEEHAN2020_STIFFNESS
 
-
-def table1(**overrides: Any) -> SquealCase:
-    """Meehan (2020) Table 1, leading outer wheel, axial mode (q = θ_c), as a batch.
-
-    Keyword overrides take the names of :class:`domain.prediction.SquealCase`; ``rail_scale``
-    style multipliers are applied by the callers.
-    """
-    values: dict[str, Any] = dict(
-        wheel_mass=74.5,
-        wheel_damping=103.0,
-        wheel_stiffness=3.57e9,
-        sliding_direction=-1.0,
-        rail_vertical_mass=57.6,
-        rail_vertical_damping=2.21e4,
-        rail_vertical_stiffness=2.754e9,
-        rail_lateral_mass=14.4,
-        rail_lateral_damping=1.547e4,
-        rail_lateral_stiffness=6.885e8,
-        contact_stiffness=1.12e9,
-        normal_load=1000.0,
-        contact_angle=0.0,
-        static_friction=0.478,
-        critical_creep=0.007,
-        contact_parameter=2.733e5,
-        angle_of_attack=0.016,
-        rolling_speed=17.8,
-        spl_offset=130.0,
-    )
-    values.update(overrides)
-    values.setdefault("mode_angle", values["contact_angle"])
-    return SquealCase.from_arrays(**values)
+# Property tests draw the same examples on every run: a failure reproduces.
+settings.register_profile("fixed", derandomize=True, deadline=None)
+settings.load_profile("fixed")
 
 
-def stiffness_case(**overrides: Any) -> SquealCase:
-    """§3.2 / Appendix A: rail masses x1.35, dampings x0.05, θ_c = 0.16 rad."""
-    values: dict[str, Any] = dict(
-        rail_vertical_mass=57.6 * 1.35,
-        rail_lateral_mass=14.4 * 1.35,
-        rail_vertical_damping=2.21e4 * 0.05,
-        rail_lateral_damping=1.547e4 * 0.05,
-        contact_angle=0.16,
-    )
-    values.update(overrides)
-    return table1(**values)
+def table1(**overrides: Any) -> CaseBatch:
+    """Meehan (2020) Table 1 (:data:`domain.parameters.MEEHAN2020`: leading outer wheel,
+    axial mode q = θ_c), fields overridden by the names of :class:`domain.batch.CaseBatch`."""
+    return CaseBatch.from_case(MEEHAN2020, **overrides)
 
 
-def random_cases(rng: np.random.Generator, n: int) -> SquealCase:
-    """Broad, physically plausible random batch (both wheels, all regimes)."""
+def stiffness_case(**overrides: Any) -> CaseBatch:
+    """§3.2 / Appendix A (:data:`domain.parameters.MEEHAN2020_STIFFNESS`): rail masses x1.35,
+    dampings x0.05, θ_c = 0.16 rad."""
+    return CaseBatch.from_case(MEEHAN2020_STIFFNESS, **overrides)
 
-    def u(a: float, b: float) -> np.ndarray:
-        return rng.uniform(a, b, n)
 
-    def lu(a: float, b: float) -> np.ndarray:
-        return np.exp(rng.uniform(np.log(a), np.log(b), n))
+#: The domain of random_cases, drawn in this order: (field, scale, low, high); "log" draws
+#: log-uniformly, "sign" picks d_w = ±1.
+RANDOM_DOMAIN: tuple[tuple[str, str, float, float], ...] = (
+    ("wheel_mass", "log", 30, 150),
+    ("wheel_damping", "log", 10, 1000),
+    ("wheel_stiffness", "log", 1e9, 1e10),
+    ("sliding_direction", "sign", -1, 1),
+    ("rail_vertical_mass", "log", 10, 100),
+    ("rail_vertical_damping", "log", 100, 3e4),
+    ("rail_vertical_stiffness", "log", 1e8, 5e9),
+    ("rail_lateral_mass", "log", 5, 50),
+    ("rail_lateral_damping", "log", 100, 3e4),
+    ("rail_lateral_stiffness", "log", 1e8, 5e9),
+    ("contact_stiffness", "log", 5e8, 2e9),
+    ("normal_load", "log", 500, 5e4),
+    ("static_friction", "uniform", 0.2, 0.6),
+    ("critical_creep", "uniform", 0.003, 0.01),
+    ("contact_parameter", "log", 1e5, 1e6),
+    ("angle_of_attack", "uniform", 0.001, 0.04),
+    ("rolling_speed", "uniform", 5, 40),
+)
 
-    theta = u(0.0, 0.6)
-    return SquealCase.from_arrays(
-        wheel_mass=lu(30, 150),
-        wheel_damping=lu(10, 1000),
-        wheel_stiffness=lu(1e9, 1e10),
-        sliding_direction=rng.choice([-1.0, 1.0], n),
-        mode_angle=theta,
-        rail_vertical_mass=lu(10, 100),
-        rail_vertical_damping=lu(100, 3e4),
-        rail_vertical_stiffness=lu(1e8, 5e9),
-        rail_lateral_mass=lu(5, 50),
-        rail_lateral_damping=lu(100, 3e4),
-        rail_lateral_stiffness=lu(1e8, 5e9),
-        contact_stiffness=lu(5e8, 2e9),
-        normal_load=lu(500, 5e4),
-        contact_angle=theta,
-        static_friction=u(0.2, 0.6),
-        critical_creep=u(0.003, 0.01),
-        contact_parameter=lu(1e5, 1e6),
-        angle_of_attack=u(0.001, 0.04),
-        rolling_speed=u(5, 40),
-        spl_offset=130.0,
-    )
+
+def random_cases(rng: np.random.Generator, n: int) -> CaseBatch:
+    """Broad, physically plausible random batch (both wheels, all regimes; axial modes at
+    contact angles up to 0.6 rad)."""
+    theta = rng.uniform(0.0, 0.6, n)
+    values: dict[str, Any] = {"mode_angle": theta, "contact_angle": theta, "spl_offset": 130.0}
+    for name, scale, low, high in RANDOM_DOMAIN:
+        if scale == "sign":
+            values[name] = rng.choice([-1.0, 1.0], n)
+        elif scale == "log":
+            values[name] = np.exp(rng.uniform(np.log(low), np.log(high), n))
+        else:
+            values[name] = rng.uniform(low, high, n)
+    return CaseBatch.from_arrays(**values)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _data_dir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
+    """The in-process service's job store and queue live in a temporary data directory."""
+    from service.jobs.huey_app import job_queue
+    from service.jobs.store import job_store
+    from service.settings import get_settings
+
+    previous = os.environ.get("SQUEAL_DATA_DIR")
+    os.environ["SQUEAL_DATA_DIR"] = str(tmp_path_factory.mktemp("data"))
+    for cached in (get_settings, job_store, job_queue):
+        cached.cache_clear()
+    yield
+    if previous is None:
+        os.environ.pop("SQUEAL_DATA_DIR", None)
+    else:
+        os.environ["SQUEAL_DATA_DIR"] = previous
+    for cached in (get_settings, job_store, job_queue):
+        cached.cache_clear()
 
 
 @pytest.fixture

@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from domain.amplitude import critical_phase, sound_pressure_level, velocity_amplitude_taylor
+from domain.amplitude import (
+    ModalCreep,
+    critical_phase,
+    energy_balance_ratio,
+    sound_pressure_level,
+    velocity_amplitude,
+    velocity_amplitude_taylor,
+)
 
 
 def test_critical_phase_solves_23_over_its_whole_range() -> None:
@@ -29,9 +36,9 @@ def _amplitudes(c_sys: np.ndarray, k_z12: np.ndarray) -> tuple[np.ndarray, np.nd
     kz3a, V0 = 1000 / 0.007, 17.8
     sliding = kz2 * kz3a / V0
     c_s = c_sys * sliding - sliding
-    R = 2 * np.pi * (V0 * c_s + kz2 * kz3a) / (kz3a * (kz1 - kz2))
-    exact = V0 * 0.009 / np.cos(critical_phase(R))
-    taylor = velocity_amplitude_taylor(c_s, 1.0, kz1, kz2, kz3a, V0, 0.009)
+    mode = ModalCreep(c_s, 1.0, kz1, kz2, kz3a, V0)
+    exact = velocity_amplitude(energy_balance_ratio(mode), V0, 0.009)
+    taylor = velocity_amplitude_taylor(mode, 0.009)
     return exact, taylor
 
 

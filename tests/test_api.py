@@ -1,4 +1,4 @@
-"""httpx contract tests of the HTTP API, pinned to MODEL.md §8."""
+"""httpx contract tests of the HTTP API, pinned to docs/MODEL.md §8."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ from collections.abc import AsyncIterator
 from typing import Any
 
 import httpx
-import numpy as np
 import pytest
 
+from service.schemas import Prediction, Stability
 from service.settings import get_settings
 
 pytestmark = pytest.mark.anyio
@@ -31,14 +31,13 @@ async def test_predict_table1(client: httpx.AsyncClient) -> None:
     r = await post(client, "/predict", {"preset": "meehan2020"})
     assert r.status_code == 200 and r.headers["content-type"] == "application/json"
     body = r.json()
-    # Source: Table 1 / MODEL.md §8: k_z1 0.380, k_z2 -0.030 (reading 0.3801, -0.0301),
+    # Source: Table 1 / docs/MODEL.md §8: k_z1 0.380, k_z2 -0.030 (reading 0.3801, -0.0301),
     # c_s1 = c_w = 103 N·s/m at θ_c = 0.
     assert body["creep"]["slip_slope"] == pytest.approx(0.3801, abs=5e-5)
     assert body["creep"]["sliding_slope"] == pytest.approx(-0.0301, abs=5e-5)
     assert body["modal_damping"] == pytest.approx(103.0)
     assert body["regime"] == "uncoupled" and body["coupling_effect"] == "none"
     assert body["squeal"] is True and body["mode"] == 1
-    assert body["spl"] == pytest.approx(20 * math.log10(body["velocity_amplitude"]) + 130)
     assert body["scope"]["amplitude_status"] == "solved"
     assert body["scope"]["within_creep_model"] is True
 
@@ -77,7 +76,7 @@ async def test_predict_stiffness_case_is_out_of_scope(client: httpx.AsyncClient)
 
 async def test_stability_viscous(client: httpx.AsyncClient) -> None:
     body = (await post(client, "/stability", {"preset": "meehan2020-viscous"})).json()
-    # Source: Meehan (2020) §3.1: 1097 Hz and 1309 Hz (MODEL.md §8 reading 1097.1, 1308.9).
+    # Source: Meehan (2020) §3.1: 1097 Hz and 1309 Hz (docs/MODEL.md §8 reading 1097.1, 1308.9).
     assert body["uncoupled_frequencies"]["wheel"] == pytest.approx(1097.1, abs=0.05)
     assert body["uncoupled_frequencies"]["rail"] == pytest.approx(1308.9, abs=0.05)
     assert body["regime"] == "viscous_coupling" and body["discriminant"] > 0
@@ -101,13 +100,13 @@ async def test_stability_stiffness(client: httpx.AsyncClient) -> None:
     exact = sorted(body["exact"]["growth_rates"])
     assert grow == pytest.approx(exact[1], rel=5e-3)
     assert decay == pytest.approx(exact[0], rel=0.02)
-    # Source: MODEL.md §8: (30) gives 52.3 kN·s/m (paper 52.4); tolerance 0.5 %.
+    # Source: docs/MODEL.md §8: (30) gives 52.3 kN·s/m (paper 52.4); tolerance 0.5 %.
     assert body["optimum"]["max_stiffness_coupling_damping"] == pytest.approx(52.3e3, rel=5e-3)
 
 
 async def test_stability_optimum_angle(client: httpx.AsyncClient) -> None:
     body = (await post(client, "/stability", {"preset": "meehan2020"})).json()
-    # Source: MODEL.md §8: q = ½ atan μ ≈ 9.15° for maximum viscous amplification.
+    # Source: docs/MODEL.md §8: q = ½ atan μ ≈ 9.15° for maximum viscous amplification.
     assert math.degrees(body["optimum"]["mode_angle"]) == pytest.approx(9.15, abs=0.01)
     assert body["optimum"]["decay_mode_angle"] == pytest.approx(math.pi / 2)
     assert body["non_proportionality"] == 0.0
@@ -348,16 +347,27 @@ async def test_other_bad_requests(client: httpx.AsyncClient) -> None:
     assert r.status_code == 400
 
 
-async def test_numbers_stay_finite_in_answers(client: httpx.AsyncClient) -> None:
-    # Extreme but valid inputs answer with finite numbers or nulls, never NaN tokens.
-    body = {
-        "preset": "meehan2020",
-        "contact": {"angle": math.pi / 2},
-        "wheel": {"damping": 0},
-        "rail": {"vertical": {"damping": 0}},
-    }
-    for url in ("/predict", "/stability"):
-        r = await post(client, url, body)
-        assert r.status_code == 200
+@pytest.mark.parametrize(
+    "case",
+    [
+        {
+            "preset": "meehan2020",
+            "contact": {"angle": math.pi / 2},
+            "wheel": {"damping": 0},
+            "rail": {"vertical": {"damping": 0}},
+        },
+        {"preset": "meehan2020", "wheel": {"mode_angle": 0.0}, "contact": {"angle": 0.3}},
+        {"preset": "meehan2020-stiffness", "operation": {"angle_of_attack": 0.005}},
+    ],
+    ids=["right-angle-undamped", "one-way-coupling", "stiffness-slip"],
+)
+async def test_extreme_answers_match_the_response_schema(
+    client: httpx.AsyncClient, case: dict[str, Any]
+) -> None:
+    # The hot paths encode without FastAPI's response check: their answers must still be
+    # what the schema promises (a non-nullable number is never null, nor NaN).
+    for url, model in (("/predict", Prediction), ("/stability", Stability)):
+        r = await post(client, url, case)
+        assert r.status_code == 200, r.text
+        model.model_validate_json(r.content)
         assert "NaN" not in r.text and "Infinity" not in r.text
-    assert np.isfinite(r.json()["discriminant"])

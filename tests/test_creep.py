@@ -19,12 +19,12 @@ TABLE1 = dict(
 
 
 def test_bilinear_slopes_table1() -> None:
-    # Source: Meehan (2020) Table 1, k_z1 = 0.380, k_z2 = -0.030 at θ_c = 0 (MODEL.md §8);
+    # Source: Meehan (2020) Table 1, k_z1 = 0.380, k_z2 = -0.030 at θ_c = 0 (docs/MODEL.md §8);
     # tolerance: half a unit of the published third decimal.
     creep = bilinear_slopes(nominal_creepage(0.016, 0.0), 0.007, **TABLE1)
     assert creep.slip_slope == pytest.approx(0.380, abs=5e-4)
     assert creep.sliding_slope == pytest.approx(-0.030, abs=5e-4)
-    # MODEL.md §8 "this reading": 0.3801, -0.0301.
+    # docs/MODEL.md §8 "this reading": 0.3801, -0.0301.
     assert creep.slip_slope == pytest.approx(0.3801, abs=5e-5)
     assert creep.sliding_slope == pytest.approx(-0.0301, abs=5e-5)
 
@@ -59,6 +59,14 @@ def test_degenerate_secant_is_the_tangent() -> None:
     assert at == pytest.approx(near, rel=1e-3)
 
 
-def test_analytical_contact_parameter() -> None:
-    # MODEL.md §4 Reading: k_z3a = N / ξ_c.
-    assert analytical_contact_parameter(1000.0, 0.007) == pytest.approx(1000 / 0.007)
+def test_analytical_contact_parameter_normalises_the_bilinear_slope() -> None:
+    # docs/MODEL.md §4 Reading: k_z3a is what makes N dμ/dξ = k_z k_z3a on the bilinear curve
+    # (15), in both regions; checked against the curve's numerical slope.
+    creep = bilinear_slopes(0.016, 0.007, **TABLE1)
+    kz3a = analytical_contact_parameter(1000.0, 0.007)
+    step = 1e-7
+    for xi, k_z in ((0.003, creep.slip_slope), (0.012, creep.sliding_slope)):
+        slope = (bilinear_friction(xi + step, creep) - bilinear_friction(xi - step, creep)) / (
+            2 * step
+        )
+        assert 1000.0 * slope == pytest.approx(k_z * kz3a, rel=1e-6)

@@ -15,6 +15,12 @@ from typing import Any
 import httpx
 import pytest
 
+from domain.batch import CaseBatch
+from domain.parameters import MEEHAN2020_STIFFNESS, MEEHAN2020_VISCOUS
+from domain.simulation import simulate
+
+pytestmark = pytest.mark.slow  # real servers and simulations
+
 ROOT = Path(__file__).resolve().parents[1]
 #: A run long enough to be caught running: the stiffness case for 60 s takes a few seconds.
 LONG = {"preset": "meehan2020-stiffness", "simulation": {"duration": 60, "max_points": 100}}
@@ -111,6 +117,22 @@ def wait(
     raise AssertionError(f"job {job_id} not {until} within {deadline} s: {job}")
 
 
+def wait_until(condition: Any, what: str, deadline: float = 10) -> None:
+    """Poll ``condition`` until it holds, failing after ``deadline`` seconds."""
+    end = time.monotonic() + deadline
+    while not condition():
+        if time.monotonic() > end:
+            raise AssertionError(f"{what} within {deadline} s")
+        time.sleep(0.05)
+
+
+def clean_run(preset: dict[str, Any], duration: float) -> float:
+    """The velocity amplitude of an uninterrupted in-process run of the same case."""
+    run = simulate(CaseBatch.from_case(preset), duration=duration)
+    assert run is not None
+    return run.velocity_amplitude
+
+
 def test_submit_poll_result(server: Server) -> None:
     with server.client() as c:
         job = submit(c, SHORT)
@@ -118,8 +140,11 @@ def test_submit_poll_result(server: Server) -> None:
         done = wait(c, job["id"], ("succeeded", "failed"))
         assert done["status"] == "succeeded", done["error"]
         result = done["result"]
+        # Source: Meehan (2020) §3.1, Fig. 6a: 1102 Hz; tolerance 1 Hz.
         assert result["frequency"] == pytest.approx(1102, abs=1.0)
-        assert result["velocity_amplitude"] == pytest.approx(0.2818, rel=1e-3)
+        # The job answers what the engine computes for that case (the engine itself is
+        # checked against SciPy in test_simulation.py).
+        assert result["velocity_amplitude"] == clean_run(MEEHAN2020_VISCOUS, 1.5)
         assert result["settled"] is True and done["progress"] == 1.0
         history = result["history"]
         assert 3000 <= len(history["time"]) <= 4000
@@ -156,7 +181,10 @@ def test_cancel_running_and_queued(server: Server) -> None:
         assert time.monotonic() - asked < 1.0
         c.delete(f"/simulate/{second['id']}")
         wait(c, second["id"], ("cancelled",), deadline=5)
-        time.sleep(1.0)  # a worker is free now: the cancelled queued job must not run
+        # The queue is first in, first out: once a job submitted after the cancelled one has
+        # run, the workers have passed the cancelled one by.
+        later = submit(c, SHORT)
+        assert wait(c, later["id"], ("succeeded", "failed"))["status"] == "succeeded"
         never = c.get(f"/simulate/{third['id']}").json()
         assert never["status"] == "cancelled" and never["started_at"] is None
         assert c.delete(f"/simulate/{third['id']}").status_code == 409
@@ -179,15 +207,19 @@ def test_kill_9_mid_run_then_restart_completes(server: Server) -> None:
         queued = submit(c, SHORT)
         running = wait(c, job["id"], ("running",))
         assert running["started_at"] is not None
-        time.sleep(0.5)
+        # Mid-run: some progress written, far from the end.
+        wait_until(
+            lambda: c.get(f"/simulate/{job['id']}").json()["progress"] > 0, "progress reported"
+        )
     server.stop(signal.SIGKILL)
-    time.sleep(0.5)  # the workers die with their parent (PR_SET_PDEATHSIG)
-    assert not processes_of(server), "a worker outlived the killed service"
+    # The workers die with their parent (PR_SET_PDEATHSIG).
+    wait_until(lambda: not processes_of(server), "no worker outlives the killed service")
     server.start()
     with server.client() as c:
         done = wait(c, job["id"], ("succeeded", "failed"), deadline=180)
         assert done["status"] == "succeeded", done["error"]
-        assert done["result"]["velocity_amplitude"] == pytest.approx(0.39, rel=0.05)
+        # The re-run from the start gives the result of a clean, uninterrupted run.
+        assert done["result"]["velocity_amplitude"] == clean_run(MEEHAN2020_STIFFNESS, 20)
         other = wait(c, queued["id"], ("succeeded", "failed"), deadline=60)
         assert other["status"] == "succeeded"
 
@@ -195,8 +227,7 @@ def test_kill_9_mid_run_then_restart_completes(server: Server) -> None:
 def test_stop_leaves_no_process(server: Server) -> None:
     assert len(processes_of(server)) >= 4  # API, consumer, scheduler, 2 workers
     server.stop()
-    time.sleep(0.5)
-    assert not processes_of(server)
+    wait_until(lambda: not processes_of(server), "every process of the service ends")
     server.start()
 
 

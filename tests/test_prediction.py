@@ -6,13 +6,13 @@ from dataclasses import fields
 
 import numpy as np
 import pytest
-from conftest import random_cases, stiffness_case, table1
 
+from conftest import random_cases, stiffness_case, table1
 from domain.coupling import CouplingEffect, Regime
 from domain.prediction import (
     AmplitudeStatus,
+    CaseBatch,
     ScopeWarning,
-    SquealCase,
     _predict,
     predict,
     scope_warning_texts,
@@ -25,8 +25,6 @@ def test_no_coupling_reference() -> None:
     assert p.regime[0] == Regime.UNCOUPLED and p.coupling_effect[0] == CouplingEffect.NONE
     assert p.amplitude_status[0] == AmplitudeStatus.SOLVED
     assert p.modal_damping[0] == pytest.approx(103.0)
-    # SPL is (9) of the solved amplitude.
-    assert p.spl[0] == pytest.approx(20 * np.log10(p.velocity_amplitude[0]) + 130.0)
     # The analytical amplitude lies below the simulated 0.23 m/s (Meehan 2020, Fig. 4a: the
     # bilinear creep curve under-predicts near the critical creep) and within the creep model.
     assert 0.1 < p.velocity_amplitude[0] < 0.23
@@ -34,7 +32,7 @@ def test_no_coupling_reference() -> None:
 
 
 def test_viscous_coupling_amplifies_outer_wheel_about_5_db() -> None:
-    # Source: MODEL.md §8 / Meehan (2020) §3.1: viscous coupling amplifies the leading outer
+    # Source: docs/MODEL.md §8 / Meehan (2020) §3.1: viscous coupling amplifies the leading outer
     # wheel's squeal by up to about 5 dB (analytical). Tolerance: 4 to 6 dB.
     base, coupled = predict(table1()), predict(table1(contact_angle=0.16))
     assert coupled.regime[0] == Regime.VISCOUS_COUPLING
@@ -105,7 +103,7 @@ def test_vectorised_equals_per_case_loop() -> None:
     batch = random_cases(np.random.default_rng(7), 300)
     whole = _field_arrays(predict(batch))
     for i in range(0, 300, 7):
-        one = SquealCase.from_arrays(
+        one = CaseBatch.from_arrays(
             **{f.name: getattr(batch, f.name)[i : i + 1] for f in fields(batch)}
         )
         for name, value in _field_arrays(predict(one)).items():

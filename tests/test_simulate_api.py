@@ -7,7 +7,7 @@ import json
 import httpx
 import pytest
 
-from service.jobs.queue import job_store
+from service.jobs.store import job_store
 
 pytestmark = pytest.mark.anyio
 

@@ -1,52 +1,65 @@
-"""The nonlinear time-domain engine: accuracy against SciPy, convergence, the paper's runs."""
+"""The nonlinear time-domain engine: the equations against the linearised structure, the
+integrator against SciPy, convergence, and the paper's runs."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import stiffness_case, table1
-from scipy.integrate import solve_ivp
 
-from domain._squeal_ode import friction as _friction
-from domain.creep import de_beer_friction
-from domain.prediction import SquealCase, predict
+from conftest import stiffness_case, table1
+from domain.batch import CaseBatch
+from domain.coupling import structural_matrices
+from domain.creep import de_beer_friction, nominal_creepage
+from domain.equations_of_motion import Param, friction, rhs
+from domain.prediction import linearise, predict
 from domain.simulation import (
     CHANNELS,
-    default_sample_rate,
     kernel_parameters,
-    measure_history,
     simulate,
     simulate_batch,
+    simulate_reference,
 )
 
+# Every test here runs the compiled engine (about 20 s to compile on a fresh clone).
+pytestmark = pytest.mark.slow
 
-def reference(case: SquealCase, duration: float):  # type: ignore[no-untyped-def]
-    """SciPy's DOP853 at rtol 1e-10, atol 1e-13, sampled at the same times and measured by
-    the same function as the engine's own runs."""
+
+@pytest.mark.parametrize(
+    "case",
+    [table1(), table1(contact_angle=0.16), stiffness_case(), table1(sliding_direction=1.0)],
+    ids=["table1", "viscous", "stiffness", "inner"],
+)
+def test_equations_linearise_to_the_structure_of_14(case: CaseBatch) -> None:
+    # The Jacobian of (1)–(6) at y = 0 is the linearised structure (14) with μ(ξ_o) in K and
+    # the creep slope N μ'(ξ_o)/V_0 on the wheel damping (docs/MODEL.md §4a): an identity
+    # between the compiled equations and the closed-form matrices of domain.coupling.
     p = kernel_parameters(case)[0]
-    mw, cw, kw, mr, cr, kr, kH, sq, cq, dw, N, mus, kz3, V0, xi0 = p[:15]
-
-    def forces(y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        fn = kH * (y[0] * sq - y[2])
-        xi = xi0 + dw * y[1] / (cq * V0)
-        return fn, dw * de_beer_friction(xi, mus, kz3, N, V0) * (N + fn), xi
-
-    def rhs(t: float, y: np.ndarray) -> list[float]:
-        fn, ff, _ = forces(y)
-        return [
-            y[1],
-            (-cw * y[1] - kw * y[0] - fn * sq - ff * cq) / mw,
-            y[3],
-            (-cr * y[3] - kr * y[2] + fn) / mr,
-        ]
-
-    rate = float(default_sample_rate(case)[0])
-    times = np.arange(int(np.floor(duration * rate + 1e-9)) + 1) / rate
-    sol = solve_ivp(
-        rhs, (0, times[-1]), [0, 0.02, 0, 0], method="DOP853", rtol=1e-10, atol=1e-13, t_eval=times
+    xi_o = float(nominal_creepage(case.angle_of_attack, case.contact_angle)[0])
+    de_beer = (0.478, 2.733e5, 1000.0, 17.8)
+    mu = float(de_beer_friction(xi_o, *de_beer))
+    step = 1e-7 * xi_o
+    slope = float(
+        (de_beer_friction(xi_o + step, *de_beer) - de_beer_friction(xi_o - step, *de_beer))
+        / (2 * step)
     )
-    fn, ff, xi = forces(sol.y)
-    return measure_history(np.column_stack([sol.y.T, fn, ff, xi]), rate, case)
+    structure = linearise(case).structure  # with μ(ξ_o) of (5)
+    assert float(structure.friction[0]) == mu  # type: ignore[index]
+    M, C, K = (x[0] for x in structural_matrices(structure))
+    C = C.copy()
+    C[0, 0] += 1000.0 * slope / 17.8
+    first_order = np.block(
+        [[np.zeros((2, 2)), np.eye(2)], [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]]
+    )
+    order = [0, 2, 1, 3]  # (y_w, y_r, ẏ_w, ẏ_r) to the engine's (y_w, ẏ_w, y_r, ẏ_r)
+    expected = first_order[np.ix_(order, order)]
+    scale = np.array([1e-9, 1e-6, 1e-9, 1e-6])  # displacement [m], velocity [m/s]
+    jacobian = np.empty((4, 4))
+    for j in range(4):
+        dy = np.zeros(4)
+        dy[j] = scale[j]
+        forward, backward = np.array(rhs(*dy, p)), np.array(rhs(*(-dy), p))
+        jacobian[:, j] = (forward - backward) / (2 * scale[j])
+    np.testing.assert_allclose(jacobian, expected, rtol=1e-6, atol=1e-6 * np.abs(expected).max())
 
 
 # The paper's cases, each run long enough to settle: θ_c = 0 needs the whole 3 s.
@@ -64,7 +77,7 @@ def test_engine_matches_scipy_dop853_at_tight_tolerance(name: str) -> None:
     build, duration = CASES[name]
     case = build()
     ours = simulate(case, duration=duration)
-    ref = reference(case, duration)
+    ref = simulate_reference(case, duration=duration)  # rtol 1e-10, atol 1e-13
     assert ours is not None and ours.status == "ok"
     assert ours.velocity_amplitude == pytest.approx(ref.velocity_amplitude, rel=5e-3)
     assert ours.frequency == pytest.approx(ref.frequency, rel=5e-4)
@@ -140,7 +153,7 @@ def test_kernel_friction_is_the_de_beer_curve() -> None:
     case = table1()
     p = kernel_parameters(case)[0]
     xi = np.concatenate([-np.geomspace(1e-6, 0.5, 300), [0.0], np.geomspace(1e-6, 0.5, 300)])
-    ours = np.array([_friction(x, p) for x in xi])
+    ours = np.array([friction(x, p) for x in xi])
     np.testing.assert_allclose(
         ours, de_beer_friction(xi, 0.478, 2.733e5, 1000.0, 17.8), rtol=1e-13, atol=1e-16
     )
@@ -178,7 +191,7 @@ def test_history_channels_and_sampling() -> None:
         1000.0 + run.channel("normal_force")
     )
     np.testing.assert_allclose(run.channel("friction_force"), expected, rtol=1e-12)
-    assert p[9] == -1.0
+    assert p[Param.SLIDING_DIRECTION] == -1.0
 
 
 def test_angles_at_pi_over_2_are_refused() -> None:

@@ -15,17 +15,21 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import UTC, datetime
+from functools import cache
 from pathlib import Path
-from typing import Any, Literal, Protocol
+from typing import Any, Protocol
 
-Status = Literal["queued", "running", "succeeded", "failed", "cancelled"]
-FINISHED: tuple[Status, ...] = ("succeeded", "failed", "cancelled")
+from service.jobs.status import JobStatus
+from service.settings import get_settings
+
+#: The SQLite file of the job table (and of Huey's embedded queue) in the data directory.
+DATABASE = "squeal.db"
 
 
 @dataclass(frozen=True)
 class Job:
     id: str
-    status: Status
+    status: JobStatus
     progress: float
     created_at: float
     started_at: float | None
@@ -35,6 +39,15 @@ class Job:
     error: dict[str, Any] | None
     cancel_requested: bool
     attempts: int
+
+
+def _result(text: str | None) -> dict[str, Any] | None:
+    if not text:
+        return None
+    result: dict[str, Any] = json.loads(text)
+    if "cpu_time" in result:  # stored before the field was named for what it is
+        result["wall_time"] = result.pop("cpu_time")
+    return result
 
 
 def iso(timestamp: float | None) -> str | None:
@@ -57,13 +70,14 @@ class JobStore(Protocol):
 
     def progress(self, job_id: str, fraction: float) -> None: ...
 
-    def finish(
-        self,
-        job_id: str,
-        status: Status,
-        result: dict[str, Any] | None = None,
-        error: dict[str, Any] | None = None,
-    ) -> None: ...
+    def succeed(self, job_id: str, result: dict[str, Any]) -> None:
+        """The job ends succeeded with its result."""
+
+    def fail(self, job_id: str, error: dict[str, Any]) -> None:
+        """The job ends failed with a problem document."""
+
+    def stopped(self, job_id: str) -> None:
+        """A running job stopped on request: it ends cancelled."""
 
     def cancel(self, job_id: str) -> Job | None:
         """A queued job ends cancelled now; a running one is asked to stop."""
@@ -127,13 +141,13 @@ class SqliteJobStore:
     def _job(row: sqlite3.Row) -> Job:
         return Job(
             id=row["id"],
-            status=row["status"],
+            status=JobStatus(row["status"]),
             progress=row["progress"],
             created_at=row["created_at"],
             started_at=row["started_at"],
             finished_at=row["finished_at"],
             request=json.loads(row["request"]),
-            result=json.loads(row["result"]) if row["result"] else None,
+            result=_result(row["result"]),
             error=json.loads(row["error"]) if row["error"] else None,
             cancel_requested=bool(row["cancel_requested"]),
             attempts=row["attempts"],
@@ -177,24 +191,22 @@ class SqliteJobStore:
             (min(max(fraction, 0.0), 1.0), job_id),
         )
 
-    def finish(
-        self,
-        job_id: str,
-        status: Status,
-        result: dict[str, Any] | None = None,
-        error: dict[str, Any] | None = None,
-    ) -> None:
+    def succeed(self, job_id: str, result: dict[str, Any]) -> None:
         self._run(
-            "update jobs set status = ?, finished_at = ?, result = ?, error = ?, "
-            "progress = case when ? = 'succeeded' then 1 else progress end where id = ?",
-            (
-                status,
-                time.time(),
-                json.dumps(result) if result is not None else None,
-                json.dumps(error) if error is not None else None,
-                status,
-                job_id,
-            ),
+            "update jobs set status = ?, finished_at = ?, result = ?, progress = 1 where id = ?",
+            (JobStatus.SUCCEEDED, time.time(), json.dumps(result), job_id),
+        )
+
+    def fail(self, job_id: str, error: dict[str, Any]) -> None:
+        self._run(
+            "update jobs set status = ?, finished_at = ?, error = ? where id = ?",
+            (JobStatus.FAILED, time.time(), json.dumps(error), job_id),
+        )
+
+    def stopped(self, job_id: str) -> None:
+        self._run(
+            "update jobs set status = ?, finished_at = ? where id = ?",
+            (JobStatus.CANCELLED, time.time(), job_id),
         )
 
     def cancel(self, job_id: str) -> Job | None:
@@ -239,3 +251,14 @@ class SqliteJobStore:
             ]
             db.execute("commit")
         return ids
+
+
+def database_path() -> Path:
+    """The SQLite file of the configured data directory."""
+    return Path(get_settings().data_dir) / DATABASE
+
+
+@cache
+def job_store() -> JobStore:
+    """The process's job store (the store of record), opened on first use."""
+    return SqliteJobStore(database_path())

@@ -1,4 +1,10 @@
-"""Analytical prediction: one case or a batch."""
+"""Analytical prediction: one case or a batch.
+
+Both endpoints answer raw bytes encoded from msgspec structs rather than a model FastAPI
+serialises: they are the measured hot path (bench/predict.py), where pydantic's response
+validation would cost more than the prediction. A test checks their answers against the
+response schema instead.
+"""
 
 from __future__ import annotations
 
@@ -7,23 +13,23 @@ from fastapi.responses import Response
 from starlette.concurrency import run_in_threadpool
 
 from domain.prediction import predict
-from service import cases
-from service.body import CSV, JSON, media_type, read_body, wants
-from service.openapi_spec import problem_responses, request_body
-from service.results import encode, prediction_records, records_csv
-from service.schemas import BatchRequest, BatchResponse, Case, Prediction
+from service import case_input
+from service.http_io import CSV, JSON, media_type, read_body, wants
+from service.openapi_spec import CASE_OPERATION, problem_responses, request_body
+from service.responses import encode, prediction_records, records_csv
+from service.schemas import BatchRequest, BatchResponse, Prediction
 from service.settings import get_settings
 
 router = APIRouter(prefix="/predict", tags=["predict"])
 
 
 def _predict_one(body: bytes) -> bytes:
-    return encode(prediction_records(predict(cases.case_from_json(body)))[0])
+    return encode(prediction_records(predict(case_input.case_from_json(body)))[0])
 
 
 def _predict_batch(body: bytes, kind: str, out: str, limit: int) -> Response:
-    batch = (cases.batch_from_csv if kind == CSV else cases.batch_from_json)(body, limit)
-    records = prediction_records(predict(batch))
+    read = case_input.batch_from_csv if kind == CSV else case_input.batch_from_json
+    records = prediction_records(predict(read(body, limit)))
     if out == CSV:
         return Response(records_csv(records), media_type=CSV)
     return Response(encode({"results": records}), media_type=JSON)
@@ -33,11 +39,10 @@ def _predict_batch(body: bytes, kind: str, out: str, limit: int) -> Response:
     "",
     operation_id="predict",
     response_model=Prediction,
-    openapi_extra=request_body(Case),
-    responses=problem_responses(400, 404, 413, 415, 422),
+    **CASE_OPERATION,
 )
 async def predict_case(request: Request) -> Response:
-    """Squeal occurrence, amplitude, SPL and mechanism of one case (MODEL.md §§2–7)."""
+    """Squeal occurrence, amplitude, SPL and mechanism of one case (docs/MODEL.md §§2–7)."""
     media_type(request)
     body = await read_body(request, get_settings().max_body_bytes)
     return Response(await run_in_threadpool(_predict_one, body), media_type=JSON)

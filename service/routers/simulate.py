@@ -4,18 +4,18 @@ from __future__ import annotations
 
 from typing import Any
 
-from fastapi import APIRouter, Query, Request
-from fastapi.responses import Response
+from fastapi import APIRouter, Query, Request, Response
 from starlette.concurrency import run_in_threadpool
 
-from service import simulation
-from service.body import json_response, media_type, read_body
-from service.jobs import queue
-from service.jobs.store import FINISHED, Job, iso
+from service import simulation_request
+from service.http_io import media_type, read_body
+from service.jobs.huey_app import enqueue
+from service.jobs.status import FINISHED
+from service.jobs.store import Job, iso, job_store
 from service.openapi_spec import problem_responses, request_body
 from service.problems import ProblemError
 from service.schemas import Job as JobModel
-from service.schemas import JobList, SimulationRequest
+from service.schemas import JobList, JobSummary, SimulationRequest
 from service.settings import get_settings
 
 router = APIRouter(prefix="/simulate", tags=["simulate"])
@@ -24,8 +24,8 @@ router = APIRouter(prefix="/simulate", tags=["simulate"])
 RETRY_AFTER = "1"
 
 
-def job_body(job: Job, full: bool = True) -> dict[str, Any]:
-    body: dict[str, Any] = {
+def _times(job: Job) -> dict[str, Any]:
+    return {
         "id": job.id,
         "status": job.status,
         "progress": job.progress,
@@ -33,23 +33,23 @@ def job_body(job: Job, full: bool = True) -> dict[str, Any]:
         "started_at": iso(job.started_at),
         "finished_at": iso(job.finished_at),
     }
-    if full:
-        body["result"] = job.result
-        body["error"] = job.error
-    return body
+
+
+def job_model(job: Job) -> JobModel:
+    return JobModel.model_validate({**_times(job), "result": job.result, "error": job.error})
 
 
 def _get(job_id: str) -> Job:
-    job = queue.job_store().get(job_id)
+    job = job_store().get(job_id)
     if job is None:
         raise ProblemError(404, f"No simulation job {job_id!r}.")
     return job
 
 
 def _submit(body: bytes) -> Job:
-    request = simulation.prepare(body)  # 422 before any job exists
-    job: Job = queue.job_store().create(request)
-    queue.run_simulation(job.id)
+    request = simulation_request.prepare(body)  # 422 before any job exists
+    job = job_store().create(request)
+    enqueue(job.id)
     return job
 
 
@@ -61,30 +61,28 @@ def _submit(body: bytes) -> Job:
     openapi_extra=request_body(SimulationRequest),
     responses=problem_responses(400, 404, 413, 415, 422),
 )
-async def submit(request: Request) -> Response:
+async def submit(request: Request, response: Response) -> JobModel:
     """Queue a nonlinear time-domain simulation of a case; poll the Location it answers."""
     media_type(request)
     body = await read_body(request, get_settings().max_body_bytes)
     job = await run_in_threadpool(_submit, body)
-    return json_response(
-        job_body(job), 202, {"Location": f"/simulate/{job.id}", "Retry-After": RETRY_AFTER}
-    )
+    response.headers["Location"] = f"/simulate/{job.id}"
+    response.headers["Retry-After"] = RETRY_AFTER
+    return job_model(job)
 
 
 @router.get("", operation_id="list_simulations", response_model=JobList)
 async def list_jobs(
     limit: int = Query(20, ge=1, le=200, description="Jobs per page."),
     offset: int = Query(0, ge=0, description="Jobs to skip, newest first."),
-) -> Response:
+) -> JobList:
     """Recent jobs, newest first, without their results."""
-    jobs, total = await run_in_threadpool(queue.job_store().list_jobs, limit, offset)
-    return json_response(
-        {
-            "jobs": [job_body(j, full=False) for j in jobs],
-            "total": total,
-            "limit": limit,
-            "offset": offset,
-        }
+    jobs, total = await run_in_threadpool(job_store().list_jobs, limit, offset)
+    return JobList(
+        jobs=[JobSummary.model_validate(_times(j)) for j in jobs],
+        total=total,
+        limit=limit,
+        offset=offset,
     )
 
 
@@ -94,11 +92,12 @@ async def list_jobs(
     response_model=JobModel,
     responses=problem_responses(404),
 )
-async def get_job(job_id: str) -> Response:
+async def get_job(job_id: str, response: Response) -> JobModel:
     """A job's status, progress and, once finished, its result or error."""
     job = await run_in_threadpool(_get, job_id)
-    headers = None if job.status in FINISHED else {"Retry-After": RETRY_AFTER}
-    return json_response(job_body(job), headers=headers)
+    if job.status not in FINISHED:
+        response.headers["Retry-After"] = RETRY_AFTER
+    return job_model(job)
 
 
 @router.delete(
@@ -108,16 +107,15 @@ async def get_job(job_id: str) -> Response:
     status_code=202,
     responses=problem_responses(404, 409),
 )
-async def cancel(job_id: str) -> Response:
+async def cancel(job_id: str) -> JobModel:
     """Cancel a job: a queued one never runs; a running one stops within a second."""
 
     def _cancel() -> Job:
         job = _get(job_id)
         if job.status in FINISHED:
-            raise ProblemError(409, f"Job {job_id} has already finished ({job.status}).")
-        cancelled = queue.job_store().cancel(job_id)
+            raise ProblemError(409, f"Job {job_id} has already finished ({job.status.value}).")
+        cancelled = job_store().cancel(job_id)
         assert cancelled is not None
         return cancelled
 
-    job = await run_in_threadpool(_cancel)
-    return json_response(job_body(job), 202)
+    return job_model(await run_in_threadpool(_cancel))

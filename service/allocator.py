@@ -1,4 +1,4 @@
-"""Process-level tuning of the service's own process."""
+"""The glibc allocator setting the service runs with (large batches reuse heap pages)."""
 
 from __future__ import annotations
 

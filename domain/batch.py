@@ -1,0 +1,229 @@
+"""A batch of squeal cases: the parameters of (1)–(9) as arrays of one shape.
+
+Every function of the model takes a :class:`CaseBatch`, so that one call evaluates a whole
+batch. The batch also knows where each of its fields sits in a *case*, the nested layout
+(``wheel``, ``rail``, ``contact``, ``creep``, ``operation``, ``acoustics``) in which the
+published parameter sets of :mod:`domain.parameters` are written and in which the service's
+case bodies arrive.
+
+References
+----------
+.. [1] P. A. Meehan, "Prediction of wheel squeal noise under mode coupling",
+   J. Sound Vib. 465 (2020) 115025, Table 1; docs/MODEL.md §1.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from enum import IntEnum
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from domain.arrays import Array
+from domain.rail import rail_at_contact_angle
+
+
+class WheelPosition(IntEnum):
+    """Wheel position in the curve; the value is the sliding direction d_w [-]."""
+
+    LEADING_OUTER = -1  #: d_w = −1: the wheel whose squeal mode coupling can amplify
+    LEADING_INNER = 1  #: d_w = +1
+
+    @property
+    def label(self) -> str:
+        """The position's name in a case (``leading_outer``)."""
+        return self.name.lower()
+
+
+def sliding_direction(positions: ArrayLike) -> Array:
+    """d_w of each wheel position label (``leading_outer`` → −1, ``leading_inner`` → +1).
+
+    Examples
+    --------
+    >>> sliding_direction(["leading_outer", "leading_inner"])
+    array([-1.,  1.])
+    """
+    labels = np.asarray(positions, dtype=object).ravel()
+    codes = {p.label: float(p) for p in WheelPosition}
+    result: Array = np.array([codes[str(x)] for x in labels], dtype=float).reshape(
+        np.shape(positions)
+    )
+    return result
+
+
+#: Where each field of :class:`CaseBatch` sits in a case (dotted path). ``wheel.position`` is
+#: a :class:`WheelPosition` label, turned into d_w.
+CASE_LAYOUT: dict[str, str] = {
+    "wheel_mass": "wheel.mass",
+    "wheel_damping": "wheel.damping",
+    "wheel_stiffness": "wheel.stiffness",
+    "sliding_direction": "wheel.position",
+    "mode_angle": "wheel.mode_angle",
+    "rail_vertical_mass": "rail.vertical.mass",
+    "rail_vertical_damping": "rail.vertical.damping",
+    "rail_vertical_stiffness": "rail.vertical.stiffness",
+    "rail_lateral_mass": "rail.lateral.mass",
+    "rail_lateral_damping": "rail.lateral.damping",
+    "rail_lateral_stiffness": "rail.lateral.stiffness",
+    "contact_stiffness": "contact.stiffness",
+    "normal_load": "contact.normal_load",
+    "contact_angle": "contact.angle",
+    "static_friction": "creep.static_friction",
+    "critical_creep": "creep.critical_creep",
+    "contact_parameter": "creep.contact_parameter",
+    "slip_slope": "creep.slip_slope",
+    "sliding_slope": "creep.sliding_slope",
+    "angle_of_attack": "operation.angle_of_attack",
+    "rolling_speed": "operation.rolling_speed",
+    "spl_offset": "acoustics.spl_offset",
+}
+
+#: Fields the model can do without (NaN or absent): q defaults to θ_c (an axial wheel mode),
+#: and the bilinear slopes are tuned to the de Beer curve by (35).
+DEFAULTED_FIELDS = frozenset({"mode_angle", "slip_slope", "sliding_slope"})
+
+
+@dataclass(frozen=True)
+class CaseBatch:
+    """A batch of squeal cases as arrays of one shape (scalars broadcast).
+
+    Attributes
+    ----------
+    wheel_mass, wheel_damping, wheel_stiffness : numpy.ndarray
+        Wheel modal mass [kg], damping [N·s/m], stiffness [N/m].
+    sliding_direction : numpy.ndarray
+        d_w: +1 leading inner wheel, −1 leading outer wheel [-].
+    mode_angle : numpy.ndarray
+        q, wheel mode direction to the contact plane [rad]; θ_c for an axial mode.
+    rail_vertical_mass, rail_vertical_damping, rail_vertical_stiffness : numpy.ndarray
+        Rail vertical modal parameters [kg], [N·s/m], [N/m].
+    rail_lateral_mass, rail_lateral_damping, rail_lateral_stiffness : numpy.ndarray
+        Rail lateral modal parameters; equal to the vertical ones for a rail given directly in
+        the contact direction.
+    contact_stiffness, normal_load, contact_angle : numpy.ndarray
+        k_H [N/m], N [N], θ_c [rad].
+    static_friction, critical_creep, contact_parameter : numpy.ndarray
+        μ_s [-], ξ_c [-], k_z3 [N].
+    slip_slope, sliding_slope : numpy.ndarray
+        k_z1, k_z2 [-]; NaN entries are tuned to the de Beer curve by (35).
+    angle_of_attack, rolling_speed : numpy.ndarray
+        θ_A [rad], V_0 [m/s].
+    spl_offset : numpy.ndarray
+        SPL_const [dB].
+
+    Examples
+    --------
+    >>> from domain.parameters import MEEHAN2020
+    >>> batch = CaseBatch.from_case(MEEHAN2020, contact_angle=[0.0, 0.16])
+    >>> batch.shape
+    (2,)
+    >>> batch.rail_mass.round(1)  # (A.1) at 0 and 0.16 rad
+    array([57.6, 56.5])
+    """
+
+    wheel_mass: Array
+    wheel_damping: Array
+    wheel_stiffness: Array
+    sliding_direction: Array
+    mode_angle: Array
+    rail_vertical_mass: Array
+    rail_vertical_damping: Array
+    rail_vertical_stiffness: Array
+    rail_lateral_mass: Array
+    rail_lateral_damping: Array
+    rail_lateral_stiffness: Array
+    contact_stiffness: Array
+    normal_load: Array
+    contact_angle: Array
+    static_friction: Array
+    critical_creep: Array
+    contact_parameter: Array
+    slip_slope: Array
+    sliding_slope: Array
+    angle_of_attack: Array
+    rolling_speed: Array
+    spl_offset: Array
+
+    @classmethod
+    def from_arrays(cls, **values: ArrayLike) -> CaseBatch:
+        """Broadcast the given arrays to one shape.
+
+        Absent or NaN slopes stay NaN (tuned by (35) where used); an absent or NaN mode angle
+        is the contact angle (an axial wheel mode).
+        """
+        values.setdefault("slip_slope", np.nan)
+        values.setdefault("sliding_slope", np.nan)
+        values.setdefault("mode_angle", np.nan)
+        names = [f.name for f in fields(cls)]
+        missing = set(names) - set(values)
+        if missing:
+            raise TypeError(f"missing case arrays: {sorted(missing)}")
+        unknown = set(values) - set(names)
+        if unknown:
+            raise TypeError(f"unknown case arrays: {sorted(unknown)}")
+        arrays = dict(
+            zip(
+                names,
+                np.broadcast_arrays(*(np.asarray(values[n], dtype=float) for n in names)),
+                strict=True,
+            )
+        )
+        q = arrays["mode_angle"]
+        arrays["mode_angle"] = np.where(np.isnan(q), arrays["contact_angle"], q)
+        return cls(**{n: np.ascontiguousarray(a) for n, a in arrays.items()})
+
+    @classmethod
+    def from_columns(cls, columns: Mapping[str, ArrayLike]) -> CaseBatch:
+        """The batch from columns keyed by the case paths of :data:`CASE_LAYOUT`.
+
+        ``wheel.position`` holds d_w values (see :func:`sliding_direction`); NaN marks an
+        absent defaulted field.
+        """
+        return cls.from_arrays(
+            **{name: columns[path] for name, path in CASE_LAYOUT.items() if path in columns}
+        )
+
+    @classmethod
+    def from_case(cls, case: Mapping[str, Any], **overrides: ArrayLike) -> CaseBatch:
+        """One nested case (as :data:`domain.parameters.MEEHAN2020`), fields overridden by
+        keyword (field names of this class), broadcast to the overrides' shape."""
+        columns: dict[str, Any] = {}
+        for name, path in CASE_LAYOUT.items():
+            node: Any = case
+            for key in path.split("."):
+                node = node.get(key) if isinstance(node, Mapping) else None
+            if node is not None:
+                columns[name] = node
+        if "sliding_direction" in columns:
+            columns["sliding_direction"] = sliding_direction(columns["sliding_direction"])
+        columns.update(overrides)
+        return cls.from_arrays(**columns)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The batch shape."""
+        return self.wheel_mass.shape
+
+    @property
+    def rail_mass(self) -> Array:
+        """m_r at the contact angle (A.1) [kg]."""
+        return rail_at_contact_angle(
+            self.rail_vertical_mass, self.rail_lateral_mass, self.contact_angle
+        )
+
+    @property
+    def rail_damping(self) -> Array:
+        """c_r at the contact angle (A.1) [N·s/m]."""
+        return rail_at_contact_angle(
+            self.rail_vertical_damping, self.rail_lateral_damping, self.contact_angle
+        )
+
+    @property
+    def rail_stiffness(self) -> Array:
+        """k_r at the contact angle (A.1) [N/m]."""
+        return rail_at_contact_angle(
+            self.rail_vertical_stiffness, self.rail_lateral_stiffness, self.contact_angle
+        )

@@ -1,0 +1,443 @@
+"""Every way a case reaches the domain, and the one way it gets there.
+
+A request body (JSON for one case or a batch, CSV rows), the CLI's case and a stored job
+request all become a :class:`domain.batch.CaseBatch` through the same three steps:
+
+1. **columns**: the case objects, pydantic models or the msgspec structs generated from them
+   (same attribute names), are read leaf by leaf into columns, ``None`` where absent;
+2. **merge**: :func:`merge_presets` fills each column from the case's preset, once per
+   distinct preset, applies the rail-form rule and names every missing field;
+3. **build**: :func:`build_batch` turns the merged columns into the domain's arrays.
+
+JSON is decoded by msgspec first (the fast path); whenever that decoder refuses a body, the
+pydantic models decide, and their error messages are the service's contract. Past decoding
+the two paths share every step, so they cannot disagree on an accepted body.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from functools import cache
+from operator import attrgetter
+from typing import Any, get_args
+
+import msgspec
+import numpy as np
+from pydantic import BaseModel, TypeAdapter, ValidationError
+
+from domain.batch import CASE_LAYOUT, DEFAULTED_FIELDS, CaseBatch, sliding_direction
+from domain.parameters import PRESETS
+from service.problems import ProblemError, from_validation_errors
+from service.schemas import RAIL_FORMS_MESSAGE, BatchRequest, Case
+from service.struct_models import struct_for
+
+# ------------------------------------------------------------------ the leaf table
+
+
+def _model_of(annotation: Any) -> type[BaseModel] | None:
+    for a in (annotation, *get_args(annotation)):
+        if isinstance(a, type) and issubclass(a, BaseModel):
+            return a
+    return None
+
+
+def _leaf_paths(model: type[BaseModel], prefix: str = "") -> list[str]:
+    paths: list[str] = []
+    for name, info in model.model_fields.items():
+        if name == "preset":
+            continue
+        sub = _model_of(info.annotation)
+        path = f"{prefix}{name}"
+        paths += _leaf_paths(sub, f"{path}.") if sub is not None else [path]
+    return paths
+
+
+#: Every leaf of a case body, derived from :class:`service.schemas.Case`.
+LEAVES: tuple[str, ...] = tuple(_leaf_paths(Case))
+#: The rail in the contact direction (it stands for both the vertical and the lateral form).
+RAIL_FLAT = ("rail.mass", "rail.damping", "rail.stiffness")
+#: The leaves the domain takes (:data:`domain.batch.CASE_LAYOUT`), in the schema's order.
+DOMAIN_LEAVES = tuple(p for p in LEAVES if p not in RAIL_FLAT)
+RAIL_DIRECTIONAL = tuple(p for p in DOMAIN_LEAVES if p.startswith("rail."))
+_FIELD_OF = {path: name for name, path in CASE_LAYOUT.items()}
+#: Leaves without which a case cannot be computed (the domain's defaulted fields aside).
+REQUIRED = frozenset(p for p in DOMAIN_LEAVES if _FIELD_OF[p] not in DEFAULTED_FIELDS)
+#: Leaves holding a label rather than a number.
+LABEL_LEAVES = frozenset({"wheel.position"})
+
+if set(DOMAIN_LEAVES) != set(CASE_LAYOUT.values()) or len(RAIL_DIRECTIONAL) != 6:
+    raise ImportError("service.schemas.Case and domain.batch.CASE_LAYOUT describe different cases")
+
+
+class _Absent:
+    """Stands for an absent object: every attribute is absent too."""
+
+    def __getattr__(self, name: str) -> None:
+        return None
+
+
+_ABSENT = _Absent()
+
+
+def _read_columns(items: Sequence[Any]) -> dict[str, list[Any]]:
+    """Column per leaf of case objects (models or structs; ``None`` where absent)."""
+    objects: dict[str, list[Any]] = {"": list(items)}
+    columns: dict[str, list[Any]] = {}
+    for path in LEAVES:
+        *heads, leaf = path.split(".")
+        parent = ""
+        for head in heads:  # the enclosing objects, read once per prefix
+            here = f"{parent}.{head}" if parent else head
+            if here not in objects:
+                objects[here] = [getattr(o, head) or _ABSENT for o in objects[parent]]
+            parent = here
+        columns[path] = list(map(attrgetter(leaf), objects[parent]))
+    return columns
+
+
+# ------------------------------------------------------------------ presets
+
+
+@dataclass(frozen=True)
+class _Preset:
+    leaves: dict[str, Any]  # every leaf the preset sets
+    rail: tuple[Any, ...]  # its rail as the six directional leaves
+    directional: bool  # its rail is given as vertical + lateral modes
+
+
+@cache
+def preset_cases() -> dict[str, Case]:
+    """The built-in parameter sets, validated through the same schema as requests."""
+    adapter: TypeAdapter[Case] = TypeAdapter(Case)
+    return {name: adapter.validate_python(values) for name, values in PRESETS.items()}
+
+
+def preset(name: str) -> Case:
+    """A built-in parameter set; 404 problem for an unknown name."""
+    try:
+        return preset_cases()[name]
+    except KeyError:
+        known = ", ".join(sorted(preset_cases()))
+        raise ProblemError(404, f"Unknown preset {name!r}; known presets: {known}.") from None
+
+
+@cache
+def _preset(name: str | None) -> _Preset:
+    if name is None:
+        return _Preset({}, (None,) * 6, False)
+    columns = _read_columns([preset(name)])
+    leaves = {p: col[0] for p, col in columns.items() if col[0] is not None}
+    flat = tuple(leaves.get(p) for p in RAIL_FLAT)
+    directional = any(p in leaves for p in RAIL_DIRECTIONAL)
+    rail = tuple(leaves.get(p) for p in RAIL_DIRECTIONAL) if directional else flat + flat
+    return _Preset(leaves, rail, directional)
+
+
+# ------------------------------------------------------------------ merge
+
+
+@dataclass(frozen=True)
+class MergedCases:
+    """The cases with their presets applied: a column per domain leaf, ``None`` where absent."""
+
+    columns: dict[str, list[Any]]
+    size: int
+
+    def case(self, index: int) -> dict[str, Any]:
+        """Case ``index`` as a nested object (absent leaves left out)."""
+        nested: dict[str, Any] = {}
+        for path, column in self.columns.items():
+            if column[index] is None:
+                continue
+            *heads, leaf = path.split(".")
+            node = nested
+            for h in heads:
+                node = node.setdefault(h, {})
+            node[leaf] = column[index]
+        return nested
+
+
+def _where(prefix: str, i: int) -> str:
+    return f"{prefix}{i}." if prefix else ""
+
+
+def merge_presets(
+    presets: Sequence[str | None], columns: dict[str, list[Any]], prefix: str = ""
+) -> MergedCases:
+    """Apply each case's preset, field by field, and check that nothing required is missing.
+
+    A rail given in the contact direction (``rail.mass`` …) is given whole and replaces the
+    preset's rail; a vertical/lateral rail is merged leaf by leaf with the preset's when the
+    preset has that form too, and replaces it otherwise. ``prefix`` is ``"cases."`` for a
+    batch, so that problems name ``cases.3.wheel.mass``.
+    """
+    n = len(presets)
+    # The schema's own rule first (as the pydantic path, which checks it before any preset).
+    flat = _given(columns, RAIL_FLAT, n)
+    directional = _given(columns, RAIL_DIRECTIONAL, n)
+    both = [i for i in range(n) if flat[i] and directional[i]]
+    if both:
+        field = f"{_where(prefix, both[0])}rail"
+        raise ProblemError(
+            422,
+            f"{field}: {RAIL_FORMS_MESSAGE}",
+            [{"field": field, "message": RAIL_FORMS_MESSAGE, "type": "value_error"}],
+        )
+    groups: dict[str | None, list[int]] = {}
+    for i, name in enumerate(presets):
+        groups.setdefault(name, []).append(i)
+    bases = {name: _preset(name) for name in groups}  # 404 for an unknown preset
+    merged: dict[str, list[Any]] = {}
+    for path in DOMAIN_LEAVES:
+        if path in RAIL_DIRECTIONAL:
+            continue
+        column = columns[path]
+        if None in column:
+            for name, rows in groups.items():
+                default = bases[name].leaves.get(path)
+                if default is None:
+                    continue
+                if len(groups) == 1:
+                    column = [default if v is None else v for v in column]
+                else:
+                    column = list(column)
+                    for i in rows:
+                        if column[i] is None:
+                            column[i] = default
+        merged[path] = column
+    merged.update(_merge_rail(groups, bases, columns, flat, directional))
+    missing = _missing(merged, flat, prefix)
+    if missing:
+        raise ProblemError(422, f"{missing[0]['field']}: {missing[0]['message']}", missing[:50])
+    return MergedCases({p: merged[p] for p in DOMAIN_LEAVES}, n)
+
+
+def _given(columns: dict[str, list[Any]], paths: Iterable[str], n: int) -> list[bool]:
+    given = [False] * n
+    for p in paths:
+        column = columns[p]
+        if column.count(None) != n:
+            given = [g or v is not None for g, v in zip(given, column, strict=True)]
+    return given
+
+
+def _merge_rail(
+    groups: dict[str | None, list[int]],
+    bases: dict[str | None, _Preset],
+    columns: dict[str, list[Any]],
+    flat: list[bool],
+    directional: list[bool],
+) -> dict[str, list[Any]]:
+    """The six directional rail columns (``flat``: the case gave the rail in the contact
+    direction; ``directional``: as vertical/lateral modes)."""
+    out: dict[str, list[Any]] = {}
+    for j, path in enumerate(RAIL_DIRECTIONAL):
+        given = columns[path]
+        flat_leaf = columns[RAIL_FLAT[j % 3]]
+        column = (
+            [f if is_flat else v for v, f, is_flat in zip(given, flat_leaf, flat, strict=True)]
+            if any(flat)
+            else list(given)
+        )
+        for name, rows in groups.items():
+            base = bases[name]
+            default = base.rail[j]
+            if default is None or None not in column:
+                continue
+            if len(groups) == 1 and not any(flat) and (base.directional or not any(directional)):
+                column = [default if v is None else v for v in column]
+                continue
+            for i in rows:
+                # The preset's rail applies unless the case gives the other form of rail.
+                if column[i] is None and not flat[i] and (base.directional or not directional[i]):
+                    column[i] = default
+        out[path] = column
+    return out
+
+
+def _missing(merged: dict[str, list[Any]], flat: list[bool], prefix: str) -> list[dict[str, str]]:
+    errors: list[dict[str, str]] = []
+    reported: set[tuple[int, str]] = set()
+    for path in DOMAIN_LEAVES:
+        if path not in REQUIRED or None not in merged[path]:
+            continue
+        for i, value in enumerate(merged[path]):
+            if value is not None:
+                continue
+            field, message = path, "Field required"
+            if path in RAIL_DIRECTIONAL and flat[i]:
+                field = RAIL_FLAT[RAIL_DIRECTIONAL.index(path) % 3]
+                message = "Field required with the rail given in the contact direction"
+            if (i, field) not in reported:
+                reported.add((i, field))
+                errors.append(
+                    {"field": f"{_where(prefix, i)}{field}", "message": message, "type": "missing"}
+                )
+    return errors
+
+
+# ------------------------------------------------------------------ build
+
+
+class IrregularInputError(Exception):
+    """The fast path declines a body; the pydantic models decide."""
+
+
+def build_batch(merged: MergedCases) -> CaseBatch:
+    """The domain's batch arrays of merged cases (an absent defaulted leaf is NaN)."""
+    arrays: dict[str, Any] = {}
+    for path, column in merged.columns.items():
+        if path in LABEL_LEAVES:
+            arrays[path] = sliding_direction(column)
+        elif None in column:
+            arrays[path] = np.array([math.nan if v is None else v for v in column], dtype=float)
+        else:
+            arrays[path] = np.array(column, dtype=float)
+    return CaseBatch.from_columns(arrays)
+
+
+def _from_objects(items: Sequence[Any], prefix: str) -> MergedCases:
+    return merge_presets([c.preset for c in items], _read_columns(items), prefix)
+
+
+# ------------------------------------------------------------------ entry points
+
+_CASE_ADAPTER: TypeAdapter[Case] = TypeAdapter(Case)
+_BATCH_ADAPTER: TypeAdapter[BatchRequest] = TypeAdapter(BatchRequest)
+_CASE_DECODER = msgspec.json.Decoder(struct_for(Case))
+_BATCH_DECODER = msgspec.json.Decoder(struct_for(BatchRequest))
+_CASE_LIST: Any = list[struct_for(Case)]  # type: ignore[misc]
+
+
+def check_count(n: int, limit: int) -> None:
+    """413 above the batch limit, 422 for an empty batch."""
+    if n > limit:
+        raise ProblemError(413, f"cases: {n} cases exceed the limit of {limit} per request.")
+    if n == 0:
+        raise ProblemError(
+            422,
+            "cases: at least one case is required.",
+            [{"field": "cases", "message": "empty", "type": "too_short"}],
+        )
+
+
+def _validated(parse: Any, body: Any) -> Any:
+    try:
+        return parse(body)
+    except ValidationError as exc:
+        raise from_validation_errors(exc.errors()) from None
+
+
+def _fast(decode: Any, body: Any) -> Any:
+    """msgspec's decoding, or :class:`IrregularInputError` where it refuses the body."""
+    try:
+        return decode(body)
+    except (msgspec.DecodeError, msgspec.ValidationError):
+        raise IrregularInputError from None
+
+
+def _finite(batch: CaseBatch) -> CaseBatch:
+    # msgspec reads 1e400 as inf, which the schema refuses: let the schema say so.
+    for name in CASE_LAYOUT:
+        if np.isinf(getattr(batch, name)).any():
+            raise IrregularInputError
+    return batch
+
+
+def case_from_json(body: bytes) -> CaseBatch:
+    """One case body to the domain's batch of one."""
+    try:
+        return _finite(build_batch(_from_objects([_fast(_CASE_DECODER.decode, body)], "")))
+    except IrregularInputError:
+        case = _validated(_CASE_ADAPTER.validate_json, body)
+        return build_batch(_from_objects([case], ""))
+
+
+def batch_from_json(body: bytes, limit: int) -> CaseBatch:
+    """A batch body ``{"cases": [...]}`` to the domain's batch."""
+    try:
+        cases = _fast(_BATCH_DECODER.decode, body).cases
+        check_count(len(cases), limit)
+        return _finite(build_batch(_from_objects(cases, "cases.")))
+    except IrregularInputError:
+        cases = _validated(_BATCH_ADAPTER.validate_json, body).cases
+        check_count(len(cases), limit)
+        return build_batch(_from_objects(cases, "cases."))
+
+
+def batch_from_csv(body: bytes, limit: int) -> CaseBatch:
+    """A CSV body (one case per row, dotted column names) to the domain's batch."""
+    rows = csv_rows(body)
+    check_count(len(rows), limit)
+    try:
+        return _finite(build_batch(_from_objects(_fast(_convert_rows, rows), "cases.")))
+    except IrregularInputError:
+        cases = _validated(_BATCH_ADAPTER.validate_python, {"cases": rows}).cases
+        return build_batch(_from_objects(cases, "cases."))
+
+
+def _convert_rows(rows: list[dict[str, Any]]) -> Any:
+    return msgspec.convert(rows, _CASE_LIST)
+
+
+def batch_from_cases(cases: Sequence[Case], prefix: str = "cases.") -> CaseBatch:
+    """Validated case models to the domain's batch."""
+    return build_batch(_from_objects(cases, prefix))
+
+
+def resolved_case(case: Case) -> dict[str, Any]:
+    """The case with its preset applied, as a nested object of domain leaves (the rail as
+    vertical + lateral modes): what a job stores, so that it never depends on a preset's
+    later values."""
+    return _from_objects([case], "").case(0)
+
+
+def _csv_value(column: str, text: str) -> Any:
+    if column == "preset" or column in LABEL_LEAVES:
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        return text  # left to the schema, which names the field and says it is not a number
+
+
+def csv_rows(body: bytes) -> list[dict[str, Any]]:
+    """One nested case object per row; dotted column names (``wheel.mass``); an empty cell
+    is absent."""
+    try:
+        text = body.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise ProblemError(400, "The CSV body is not UTF-8.") from None
+    reader = csv.reader(io.StringIO(text))
+    try:
+        header = [h.strip() for h in next(reader)]
+    except StopIteration:
+        raise ProblemError(400, "The CSV body has no header row.") from None
+    rows: list[dict[str, Any]] = []
+    for line, row in enumerate(reader, start=2):
+        if not any(cell.strip() for cell in row):
+            continue
+        if len(row) != len(header):
+            raise ProblemError(
+                400, f"CSV line {line} has {len(row)} cells; the header has {len(header)}."
+            )
+        nested: dict[str, Any] = {}
+        for column, cell in zip(header, row, strict=True):
+            cell = cell.strip()
+            if not cell:
+                continue
+            node = nested
+            *heads, leaf = column.split(".")
+            for h in heads:
+                node = node.setdefault(h, {})
+                if not isinstance(node, dict):
+                    raise ProblemError(400, f"CSV column {column!r} clashes with another.")
+            if leaf in node:
+                raise ProblemError(400, f"CSV column {column!r} clashes with another.")
+            node[leaf] = _csv_value(column, cell)
+        rows.append(nested)
+    return rows

@@ -1,0 +1,212 @@
+"""Answers from the domain's results: /predict records (JSON and CSV) and /stability models.
+
+Formatting only: every number comes from :mod:`domain.prediction` or
+:mod:`domain.stability`; codes become the labels of :mod:`service.schemas`.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from operator import attrgetter
+from typing import Any
+
+import msgspec
+import numpy as np
+from pydantic import BaseModel
+
+from domain.coupling import Regime
+from domain.prediction import SCOPE_WARNING_TEXT, ScopeWarning, SquealPrediction
+from domain.stability import StabilityAnalysis
+from service.schemas import (
+    AMPLITUDE_STATUS_LABELS,
+    EFFECT_LABELS,
+    REGIME_LABELS,
+    WARNING_LABELS,
+    CreepState,
+    Prediction,
+    Scope,
+    ScopeIssue,
+    Stability,
+)
+from service.struct_models import struct_for
+
+
+def _nullable(a: np.ndarray[Any, Any]) -> list[float | None]:
+    return [v if math.isfinite(v) else None for v in a.tolist()]
+
+
+def _labels(codes: np.ndarray[Any, Any], table: dict[int, str]) -> list[str]:
+    return [table[c] for c in codes.tolist()]
+
+
+_PredictionStruct = struct_for(Prediction)
+_Creep = struct_for(CreepState)
+_Scope = struct_for(Scope)
+_Issue = struct_for(ScopeIssue)
+_WARNING_LISTS: dict[int, list[Any]] = {}
+
+
+def _warnings(flags: int) -> list[Any]:
+    # The flag words recur across a batch: build each list once and share it.
+    found = _WARNING_LISTS.get(flags)
+    if found is None:
+        found = [
+            _Issue(code=WARNING_LABELS[int(w)], message=SCOPE_WARNING_TEXT[ScopeWarning(w)])
+            for w in WARNING_LABELS
+            if flags & w
+        ]
+        _WARNING_LISTS[flags] = found
+    return found
+
+
+def prediction_records(p: SquealPrediction) -> list[Any]:
+    """One /predict record per case, in batch order, as structs that encode to the
+    :class:`service.schemas.Prediction` JSON (field for field)."""
+    lin = p.linearisation
+    columns = zip(
+        p.squeal.tolist(),
+        _nullable(p.spl),
+        _nullable(p.velocity_amplitude),
+        _nullable(p.velocity_amplitude_taylor),
+        p.frequency.tolist(),
+        p.growth_rate.tolist(),
+        p.mode.tolist(),
+        _labels(p.regime, REGIME_LABELS),
+        _labels(p.coupling_effect, EFFECT_LABELS),
+        p.modal_damping.tolist(),
+        lin.friction.tolist(),
+        lin.nominal_creepage.tolist(),
+        lin.slip_slope.tolist(),
+        lin.sliding_slope.tolist(),
+        p.within_creep_model.tolist(),
+        _labels(p.amplitude_status, AMPLITUDE_STATUS_LABELS),
+        _nullable(p.non_proportionality),
+        p.reverse_sliding_limit.tolist(),
+        p.warnings.tolist(),
+        strict=True,
+    )
+    P, C, S = _PredictionStruct, _Creep, _Scope
+    return [
+        P(
+            squeal=sq,
+            spl=spl,
+            velocity_amplitude=A,
+            velocity_amplitude_taylor=At,
+            frequency=fr,
+            growth_rate=gr,
+            mode=mo,
+            regime=rg,
+            coupling_effect=ce,
+            modal_damping=md,
+            creep=C(friction=mu, nominal_creepage=xo, slip_slope=k1, sliding_slope=k2),
+            scope=S(
+                within_creep_model=wi,
+                amplitude_status=st,
+                non_proportionality=fnp,
+                reverse_sliding_limit=lim,
+                warnings=_warnings(w),
+            ),
+        )
+        for (sq, spl, A, At, fr, gr, mo, rg, ce, md, mu, xo, k1, k2, wi, st, fnp, lim, w) in columns
+    ]
+
+
+_ENCODER = msgspec.json.Encoder()
+
+
+def encode(content: Any) -> bytes:
+    """JSON bytes of records (structs) and plain containers."""
+    return _ENCODER.encode(content)
+
+
+def _csv_columns(model: type[BaseModel], prefix: str = "") -> list[str]:
+    out: list[str] = []
+    for name, info in model.model_fields.items():
+        sub = info.annotation
+        if isinstance(sub, type) and issubclass(sub, BaseModel):
+            out += _csv_columns(sub, f"{name}.")
+        else:
+            out.append(f"{prefix}{name}")
+    return out
+
+
+#: The CSV columns: the fields of :class:`service.schemas.Prediction`, nested ones dotted.
+CSV_COLUMNS = tuple(_csv_columns(Prediction))
+
+
+def _cell(v: Any) -> Any:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if v is None:
+        return ""
+    if isinstance(v, list):  # the scope warnings: their codes, ';'-joined
+        return ";".join(w.code for w in v)
+    return v
+
+
+def records_csv(records: list[Any]) -> bytes:
+    """Flatten records to CSV with dotted columns; warnings as ';'-joined codes."""
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(CSV_COLUMNS)
+    writer.writerows([_cell(v) for v in _ROW(r)] for r in records)
+    return out.getvalue().encode()
+
+
+_ROW = attrgetter(*CSV_COLUMNS)
+
+
+def _finite(x: Any) -> float | None:
+    v = float(x)
+    return v if math.isfinite(v) else None
+
+
+def stability_model(a: StabilityAnalysis, index: int = 0) -> Stability:
+    """The /stability answer of case ``index`` of an analysed batch."""
+    lin = a.linearisation
+    m = lin.modes
+    i = index
+    stiff = int(m.regime[i]) == Regime.STIFFNESS_COUPLING
+    modes = [
+        {
+            "index": k + 1,
+            "frequency": float(m.frequency[i, k]),
+            "modal_mass": float(m.modal_mass[i, k].real),
+            "modal_damping": float(m.system_modal_damping[i, k]),
+            "modal_damping_pair": m.system_modal_damping_pair[i, k].tolist() if stiff else None,
+            "forcing_factor": float(m.forcing_factor[i, k].real),
+            "effective_damping": float(lin.effective_damping[i, k]),
+            "growth_rate": float(lin.growth_rates[i, k]),
+            "growth_rate_pair": a.growth_rate_pairs[i, k].tolist() if stiff else None,
+        }
+        for k in range(2)
+    ]
+    opt = a.optimum
+    return Stability.model_validate(
+        {
+            "regime": REGIME_LABELS[int(m.regime[i])],
+            "coupling_effect": EFFECT_LABELS[int(a.coupling_effect[i])],
+            "discriminant": float(m.discriminant[i]),
+            "coupling_factor": float(m.coupling_factor[i]),
+            "friction": float(lin.friction[i]),
+            "uncoupled_frequencies": {
+                "wheel": float(a.wheel_frequency[i]),
+                "rail": float(a.rail_frequency[i]),
+            },
+            "modes": modes,
+            "exact": {
+                "growth_rates": a.exact.growth_rates[i].tolist(),
+                "frequencies": a.exact.frequencies[i].tolist(),
+            },
+            "non_proportionality": _finite(a.non_proportionality[i]),
+            "optimum": {
+                "mode_angle": _finite(opt.amplification_angle[i]),
+                "coupling_factor": _finite(opt.amplification_factor[i]),
+                "decay_mode_angle": float(opt.decay_angle[i]),
+                "decay_coupling_factor": float(opt.decay_factor[i]),
+                "max_stiffness_coupling_damping": float(a.max_stiffness_coupling_damping[i]),
+            },
+        }
+    )

@@ -1,0 +1,51 @@
+"""POST /simulate bodies: everything a job needs checked before it exists, and the stored
+request a job runs from."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import ValidationError
+
+from domain.batch import CASE_LAYOUT, CaseBatch
+from domain.simulation import SimulationInputError, check_case, run_sample_rate
+from service import case_input
+from service.problems import ProblemError, from_validation_errors
+from service.schemas import Case, SimulationRequest, SimulationSettings
+
+
+def _problem(error: SimulationInputError) -> ProblemError:
+    # A case field by its path in the case, a run setting under "simulation".
+    field = CASE_LAYOUT.get(error.parameter, f"simulation.{error.parameter}")
+    return ProblemError(
+        422,
+        f"{field}: {error.message}",
+        [{"field": field, "message": error.message, "type": "value_error"}],
+    )
+
+
+def prepare(body: bytes) -> dict[str, Any]:
+    """Validate a POST /simulate body completely; the job request to store.
+
+    The stored request holds the case with its preset applied, so that a job never depends
+    on a preset's later values, and the sample rate the run will use.
+    """
+    try:
+        request = SimulationRequest.model_validate_json(body)
+    except ValidationError as exc:
+        raise from_validation_errors(exc.errors()) from None
+    case = Case.model_validate(request.model_dump(exclude={"simulation"}))
+    resolved = case_input.resolved_case(case)
+    settings = request.simulation or SimulationSettings()
+    batch = CaseBatch.from_case(resolved)
+    try:
+        check_case(batch)
+        rate = float(run_sample_rate(batch, settings.duration, settings.sample_rate)[0])
+    except SimulationInputError as exc:
+        raise _problem(exc) from None
+    return {"case": resolved, "simulation": {**settings.model_dump(), "sample_rate": rate}}
+
+
+def request_case(request: dict[str, Any]) -> CaseBatch:
+    """The domain batch of a stored job request."""
+    return CaseBatch.from_case(request["case"])

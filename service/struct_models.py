@@ -1,0 +1,72 @@
+"""msgspec structs generated from the pydantic models: the same fields, bounds and defaults.
+
+pydantic validates 10,000 cases in about half a second, many times the prediction itself;
+msgspec decodes into these structs (and encodes them) at a small fraction of that. The
+request path decodes with them (:mod:`service.case_input`), the response path encodes with
+them (:mod:`service.responses`); the pydantic models stay the single definition of both.
+"""
+
+from __future__ import annotations
+
+import types
+from typing import Annotated, Any, Literal, Union, get_args, get_origin
+
+import annotated_types
+import msgspec
+from pydantic import BaseModel
+
+
+def _meta(metadata: list[Any]) -> msgspec.Meta:
+    bounds: dict[str, float] = {}
+    for m in metadata:
+        for kind in ("gt", "ge", "lt", "le"):
+            if isinstance(m, getattr(annotated_types, kind.capitalize())):
+                bounds[kind] = getattr(m, kind)
+    meta: Any = msgspec.Meta  # its overloads cannot type a computed set of bounds
+    return meta(**bounds)  # type: ignore[no-any-return]
+
+
+def _translate(annotation: Any, metadata: list[Any]) -> Any:
+    origin = get_origin(annotation)
+    if origin in (Union, types.UnionType):
+        members = [a for a in get_args(annotation) if a is not type(None)]
+        assert len(members) == 1, annotation
+        return _translate(members[0], metadata) | None
+    if origin is list:
+        return list[_translate(get_args(annotation)[0], [])]  # type: ignore[misc]
+    if origin is Literal:
+        return annotation
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return struct_for(annotation)
+    if annotation is float:
+        return Annotated[float, _meta(metadata)]
+    if isinstance(annotation, type) and issubclass(annotation, (str, bool, int)):
+        return annotation
+    raise TypeError(f"no msgspec translation for {annotation!r}")
+
+
+_BUILT: dict[type, Any] = {}
+
+
+def struct_for(model: type[BaseModel]) -> Any:
+    """The msgspec struct type of a pydantic model, unknown fields forbidden.
+
+    gc=False: the structs hold numbers, strings and other structs only, so they cannot form
+    reference cycles, and ten thousand of them then cost the cyclic collector nothing.
+    """
+    if model not in _BUILT:
+        fields: list[tuple[Any, ...]] = []
+        for name, info in model.model_fields.items():
+            kind = _translate(info.annotation, info.metadata)
+            if info.is_required():
+                fields.append((name, kind))
+            else:
+                fields.append((name, kind, info.default))
+        _BUILT[model] = msgspec.defstruct(
+            f"Fast{model.__name__}",
+            fields,
+            forbid_unknown_fields=True,
+            kw_only=True,
+            gc=False,
+        )
+    return _BUILT[model]

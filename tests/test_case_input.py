@@ -1,0 +1,263 @@
+"""The one path from a case body to the domain's batch.
+
+JSON is decoded by msgspec first; where it refuses a body the pydantic models decide. Past
+decoding both share the merge and the builder, so the property here is that the two
+decoders never disagree: on every body the service's answer (fast first) equals the answer
+of the pydantic path alone, batch for batch or problem for problem.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+from dataclasses import fields
+from typing import Any
+
+import msgspec
+import numpy as np
+import orjson
+import pytest
+from pydantic import ValidationError
+
+from domain.batch import CaseBatch
+from domain.parameters import PRESETS
+from service import case_input
+from service.problems import ProblemError, from_validation_errors
+from service.schemas import BatchRequest, Case
+from service.struct_models import struct_for
+
+LIMIT = 10_000
+
+#: Valid values for each leaf: (low, high) for numbers, else the choices.
+VALID: dict[str, Any] = {
+    "wheel.mass": (30.0, 150.0),
+    "wheel.damping": (0.0, 1000.0),
+    "wheel.stiffness": (1e9, 1e10),
+    "wheel.position": ["leading_outer", "leading_inner"],
+    "wheel.mode_angle": (0.0, math.pi / 2),
+    "rail.vertical.mass": (10.0, 100.0),
+    "rail.vertical.damping": (0.0, 3e4),
+    "rail.vertical.stiffness": (1e8, 5e9),
+    "rail.lateral.mass": (5.0, 50.0),
+    "rail.lateral.damping": (0.0, 3e4),
+    "rail.lateral.stiffness": (1e8, 5e9),
+    "contact.stiffness": (5e8, 2e9),
+    "contact.normal_load": (500.0, 5e4),
+    "contact.angle": (0.0, math.pi / 2),
+    "creep.static_friction": (0.2, 0.6),
+    "creep.critical_creep": (0.003, 0.01),
+    "creep.contact_parameter": (1e5, 1e6),
+    "creep.slip_slope": (0.1, 0.5),
+    "creep.sliding_slope": (-0.1, 0.0),
+    "operation.angle_of_attack": (0.001, 0.04),
+    "operation.rolling_speed": (5.0, 40.0),
+    "acoustics.spl_offset": (100.0, 140.0),
+}
+INVALID = [-1.0, 0.0, "74.5", True, None, 2.0, [1], {"x": 1}, 10**400]
+
+
+def _set(case: dict[str, Any], path: str, value: Any) -> None:
+    *heads, leaf = path.split(".")
+    node = case
+    for h in heads:
+        child = node.get(h)
+        if not isinstance(child, dict):
+            child = node[h] = {}
+        node = child
+    node[leaf] = value
+
+
+def _delete(case: dict[str, Any], path: str) -> None:
+    *heads, leaf = path.split(".")
+    node: Any = case
+    for h in heads:
+        node = node.get(h) if isinstance(node, dict) else None
+    if isinstance(node, dict):
+        node.pop(leaf, None)
+
+
+def _valid(rng: np.random.Generator, path: str) -> Any:
+    spec = VALID[path]
+    if isinstance(spec, list):
+        return spec[rng.integers(len(spec))]
+    return float(rng.uniform(*spec))
+
+
+def random_case(rng: np.random.Generator) -> dict[str, Any]:
+    """A preset (by name or written out) with a few mutations; most stay valid."""
+    name = list(PRESETS)[rng.integers(len(PRESETS))]
+    case = {"preset": name} if rng.random() < 0.5 else copy.deepcopy(PRESETS[name])
+    for _ in range(rng.integers(0, 4)):
+        roll = rng.random()
+        path = list(VALID)[rng.integers(len(VALID))]
+        if roll < 0.75:
+            _set(case, path, _valid(rng, path))
+        elif roll < 0.8:
+            _set(case, path, INVALID[rng.integers(len(INVALID))])
+        elif roll < 0.85:
+            _delete(case, path)
+        elif roll < 0.91:  # the rail in the contact direction, sometimes incomplete
+            keys = ["mass", "damping", "stiffness"][: rng.integers(1, 4)]
+            case["rail"] = {k: _valid(rng, f"rail.vertical.{k}") for k in keys}
+        elif roll < 0.94:
+            _set(case, f"{path}_x", 1.0)  # unknown field
+        elif roll < 0.97:
+            case["preset"] = "nope" if rng.random() < 0.5 else next(iter(PRESETS))
+        else:
+            case.pop("preset", None)
+    return case
+
+
+def _equal(a: CaseBatch, b: CaseBatch) -> None:
+    for f in fields(a):
+        np.testing.assert_array_equal(getattr(a, f.name), getattr(b, f.name), err_msg=f.name)
+
+
+def _outcome(fn: Any, *args: Any) -> CaseBatch | ProblemError:
+    try:
+        return fn(*args)  # type: ignore[no-any-return]
+    except ProblemError as exc:
+        return exc
+
+
+def _pydantic_batch(cases: Any) -> CaseBatch:
+    try:
+        items = (
+            BatchRequest.model_validate_json(cases)
+            if isinstance(cases, bytes)
+            else BatchRequest.model_validate(cases)
+        ).cases
+    except ValidationError as exc:
+        raise from_validation_errors(exc.errors()) from None
+    case_input.check_count(len(items), LIMIT)
+    return case_input.batch_from_cases(items)
+
+
+def _pydantic_case(body: bytes) -> CaseBatch:
+    try:
+        case = Case.model_validate_json(body)
+    except ValidationError as exc:
+        raise from_validation_errors(exc.errors()) from None
+    return case_input.batch_from_cases([case], prefix="")
+
+
+def _agree(service: CaseBatch | ProblemError, schema: CaseBatch | ProblemError) -> None:
+    if isinstance(schema, ProblemError):
+        assert isinstance(service, ProblemError), schema.detail
+        assert service.status == schema.status
+        assert service.detail == schema.detail or service.status == 422
+    else:
+        assert not isinstance(service, ProblemError), service.detail
+        _equal(service, schema)
+
+
+def _decodes(body: bytes, model: type[Any]) -> bool:
+    try:
+        msgspec.json.decode(body, type=struct_for(model))
+    except (msgspec.DecodeError, msgspec.ValidationError):
+        return False
+    return True
+
+
+def test_json_batches_agree_with_the_schema_path() -> None:
+    rng = np.random.default_rng(20261213)
+    compared = 0
+    for _ in range(300):
+        items = [random_case(rng) for _ in range(rng.integers(1, 5))]
+        body = json.dumps({"cases": items}).encode()  # json writes 10**400 as a literal
+        service = _outcome(case_input.batch_from_json, body, LIMIT)
+        schema = _outcome(_pydantic_batch, body)
+        _agree(service, schema)
+        compared += _decodes(body, BatchRequest) and not isinstance(schema, ProblemError)
+    # Most bodies must reach the comparison of two computed batches (the fast decoder took
+    # them and the schema accepted them): 166 of these 300 batches of one to four cases.
+    assert compared >= 150
+
+
+def test_single_cases_agree_with_the_schema_path() -> None:
+    rng = np.random.default_rng(7)
+    compared = 0
+    for _ in range(300):
+        body = json.dumps(random_case(rng)).encode()
+        service = _outcome(case_input.case_from_json, body)
+        schema = _outcome(_pydantic_case, body)
+        _agree(service, schema)
+        compared += _decodes(body, Case) and not isinstance(schema, ProblemError)
+    assert compared >= 210  # 236 of 300
+
+
+def _csv(rows: list[dict[str, Any]]) -> bytes:
+    """Rows of flat dotted columns, every value written as a CSV cell."""
+    columns = sorted({k for r in rows for k in r})
+    lines = [",".join(columns)]
+    for r in rows:
+        lines.append(",".join("" if r.get(c) is None else str(r[c]) for c in columns))
+    return ("\n".join(lines) + "\n").encode()
+
+
+def _flat(case: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in case.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        elif not isinstance(v, (list, bool)) and v is not None:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def test_csv_batches_agree_with_the_schema_path() -> None:
+    rng = np.random.default_rng(11)
+    compared = 0
+    for _ in range(200):
+        rows = [_flat(random_case(rng)) for _ in range(rng.integers(1, 5))]
+        body = _csv(rows)
+        service = _outcome(case_input.batch_from_csv, body, LIMIT)
+        try:
+            parsed = case_input.csv_rows(body)
+        except ProblemError as exc:
+            schema: CaseBatch | ProblemError = exc
+        else:
+            schema = _outcome(_pydantic_batch, {"cases": parsed})
+        _agree(service, schema)
+        compared += not isinstance(schema, ProblemError)
+    assert compared >= 100  # 117 of 200
+
+
+def test_the_common_bodies_take_the_fast_decoder() -> None:
+    full = case_input.resolved_case(case_input.preset("meehan2020"))
+    for items in (
+        [{"preset": "meehan2020"}],
+        [full, full],
+        [{"preset": "meehan2020"}, {"preset": "meehan2020-stiffness"}, full],
+    ):
+        body = orjson.dumps({"cases": items})
+        assert _decodes(body, BatchRequest)
+        _equal(case_input.batch_from_json(body, LIMIT), _pydantic_batch({"cases": items}))
+
+
+def test_presets_resolve_to_the_domain_parameter_sets() -> None:
+    # The service's preset merge and the domain's own reading of the published sets agree.
+    for name, values in PRESETS.items():
+        by_name = case_input.case_from_json(orjson.dumps({"preset": name}))
+        _equal(by_name, CaseBatch.from_case(values))
+
+
+@pytest.mark.parametrize(
+    ("case", "field"),
+    [
+        ({"preset": "meehan2020", "rail": {"mass": 50.0}}, "rail.damping"),
+        ({"preset": "meehan2020", "rail": {"vertical": {"mass": 50.0}}}, None),
+        ({"rail": {"vertical": {"mass": 50.0}}}, "rail.vertical.damping"),
+    ],
+)
+def test_rail_forms(case: dict[str, Any], field: str | None) -> None:
+    # A contact-direction rail is given whole; a vertical/lateral one merges leaf by leaf.
+    result = _outcome(case_input.case_from_json, orjson.dumps(case))
+    if field is None:
+        assert isinstance(result, CaseBatch)
+        assert result.rail_vertical_mass[0] == 50.0
+        assert result.rail_lateral_mass[0] == PRESETS["meehan2020"]["rail"]["lateral"]["mass"]
+    else:
+        assert isinstance(result, ProblemError)
+        assert field in [e["field"] for e in result.errors or []]
