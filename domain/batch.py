@@ -46,12 +46,16 @@ def sliding_direction(positions: ArrayLike) -> Array:
     >>> sliding_direction(["leading_outer", "leading_inner"])
     array([-1.,  1.])
     """
-    labels = np.asarray(positions, dtype=object).ravel()
-    codes = {p.label: float(p) for p in WheelPosition}
-    result: Array = np.array([codes[str(x)] for x in labels], dtype=float).reshape(
-        np.shape(positions)
-    )
+    if isinstance(positions, list):  # the service's columns: no object array needed
+        return np.array([_SLIDING_DIRECTION[x] for x in positions], dtype=float)
+    labels = np.asarray(positions, dtype=object)
+    result: Array = np.array(
+        [_SLIDING_DIRECTION[str(x)] for x in labels.ravel()], dtype=float
+    ).reshape(labels.shape)
     return result
+
+
+_SLIDING_DIRECTION = {p.label: float(p) for p in WheelPosition}
 
 
 #: Where each field of :class:`CaseBatch` sits in a case (dotted path). ``wheel.position`` is
@@ -149,7 +153,7 @@ class CaseBatch:
 
     @classmethod
     def from_arrays(cls, **values: ArrayLike) -> CaseBatch:
-        """Broadcast the given arrays to one shape.
+        """Broadcast the given arrays to one shape (scalars alone: a batch of one).
 
         Absent or NaN slopes stay NaN (tuned by (35) where used); an absent or NaN mode angle
         is the contact angle (an axial wheel mode).
@@ -157,23 +161,24 @@ class CaseBatch:
         values.setdefault("slip_slope", np.nan)
         values.setdefault("sliding_slope", np.nan)
         values.setdefault("mode_angle", np.nan)
-        names = [f.name for f in fields(cls)]
-        missing = set(names) - set(values)
-        if missing:
-            raise TypeError(f"missing case arrays: {sorted(missing)}")
-        unknown = set(values) - set(names)
-        if unknown:
-            raise TypeError(f"unknown case arrays: {sorted(unknown)}")
-        arrays = dict(
-            zip(
-                names,
-                np.broadcast_arrays(*(np.asarray(values[n], dtype=float) for n in names)),
-                strict=True,
-            )
-        )
+        names = _FIELD_NAMES
+        if values.keys() != set(names):
+            missing, unknown = set(names) - set(values), set(values) - set(names)
+            raise TypeError(f"missing case arrays {sorted(missing)}, unknown {sorted(unknown)}")
+        given = [np.asarray(values[n], dtype=float) for n in names]
+        if len({a.shape for a in given}) > 1:  # broadcasting costs; most batches need none
+            given = list(np.broadcast_arrays(*given))
+        arrays = dict(zip(names, given, strict=True))
         q = arrays["mode_angle"]
-        arrays["mode_angle"] = np.where(np.isnan(q), arrays["contact_angle"], q)
-        return cls(**{n: np.ascontiguousarray(a) for n, a in arrays.items()})
+        if np.isnan(q).any():
+            arrays["mode_angle"] = np.where(np.isnan(q), arrays["contact_angle"], q)
+        # Contiguous, and at least one-dimensional: scalars make a batch of one.
+        return cls(
+            **{
+                n: a if a.ndim and a.flags.c_contiguous else np.ascontiguousarray(a)
+                for n, a in arrays.items()
+            }
+        )
 
     @classmethod
     def from_columns(cls, columns: Mapping[str, ArrayLike]) -> CaseBatch:
@@ -227,3 +232,6 @@ class CaseBatch:
         return rail_at_contact_angle(
             self.rail_vertical_stiffness, self.rail_lateral_stiffness, self.contact_angle
         )
+
+
+_FIELD_NAMES = tuple(f.name for f in fields(CaseBatch))

@@ -107,6 +107,12 @@ class Linearisation:
         return coupling.exact_modes(*self.matrices())
 
 
+#: The fields of the linearised structure that the batch holds as they are (all but μ).
+_STRUCTURE_FROM_BATCH = tuple(
+    f.name for f in fields(coupling.LinearStructure) if f.name != "friction"
+)
+
+
 def linearise(case: CaseBatch) -> Linearisation:
     """Creep slopes, nominal friction and the closed-form modes of every case.
 
@@ -132,11 +138,7 @@ def linearise(case: CaseBatch) -> Linearisation:
     kz3a = creep.analytical_contact_parameter(c.normal_load, c.critical_creep)
     # Every parameter of the structure is the batch's (the rail's rotated by (A.1)) but μ.
     structure = coupling.LinearStructure(
-        **{
-            f.name: getattr(c, f.name)
-            for f in fields(coupling.LinearStructure)
-            if f.name != "friction"
-        },
+        **{name: getattr(c, name) for name in _STRUCTURE_FROM_BATCH},
         friction=mu,
     )
     modes = coupling.modal_coupling(structure)

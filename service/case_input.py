@@ -73,30 +73,52 @@ if set(DOMAIN_LEAVES) != set(CASE_LAYOUT.values()) or len(RAIL_DIRECTIONAL) != 6
     raise ImportError("service.schemas.Case and domain.batch.CASE_LAYOUT describe different cases")
 
 
-class _Absent:
-    """Stands for an absent object: every attribute is absent too."""
-
-    def __getattr__(self, name: str) -> None:
+def _attribute(objects: list[Any] | None, name: str, n: int) -> list[Any] | None:
+    """Attribute ``name`` of each object (None where the object is absent); None for a
+    column of nothing but absences (a section no case gives)."""
+    if objects is None:
         return None
-
-
-_ABSENT = _Absent()
+    if None in objects:
+        column = [None if o is None else getattr(o, name) for o in objects]
+    else:
+        column = list(map(attrgetter(name), objects))
+    # A column whose first value is given is not all absent: no need to count.
+    return None if column[0] is None and column.count(None) == n else column
 
 
 def _read_columns(items: Sequence[Any]) -> dict[str, list[Any]]:
     """Column per leaf of case objects (models or structs; ``None`` where absent)."""
-    objects: dict[str, list[Any]] = {"": list(items)}
+    n = len(items)
+    objects: dict[str, list[Any] | None] = {"": list(items)}
     columns: dict[str, list[Any]] = {}
+    for prefix, parent, head, names in _OBJECTS:
+        found = objects[prefix] = _attribute(objects[parent], head, n)
+        paths = [f"{prefix}.{name}" for name in names]
+        if found is None:
+            columns.update((p, [None] * n) for p in paths)
+        elif None in found:
+            for p, name in zip(paths, names, strict=True):
+                columns[p] = [None if o is None else getattr(o, name) for o in found]
+        else:
+            for p, name in zip(paths, names, strict=True):
+                columns[p] = list(map(attrgetter(name), found))
+    return {p: columns[p] for p in LEAVES}
+
+
+def _objects() -> tuple[tuple[str, str, str, tuple[str, ...]], ...]:
+    """(prefix, parent prefix, attribute, leaf names) of every object holding leaves, each
+    after its parent."""
+    found: dict[str, tuple[str, str, list[str]]] = {}
     for path in LEAVES:
         *heads, leaf = path.split(".")
-        parent = ""
-        for head in heads:  # the enclosing objects, read once per prefix
-            here = f"{parent}.{head}" if parent else head
-            if here not in objects:
-                objects[here] = [getattr(o, head) or _ABSENT for o in objects[parent]]
-            parent = here
-        columns[path] = list(map(attrgetter(leaf), objects[parent]))
-    return columns
+        for i in range(len(heads)):
+            prefix = ".".join(heads[: i + 1])
+            found.setdefault(prefix, (".".join(heads[:i]), heads[i], []))
+        found[".".join(heads)][2].append(leaf)
+    return tuple((p, parent, head, tuple(names)) for p, (parent, head, names) in found.items())
+
+
+_OBJECTS = _objects()
 
 
 # ------------------------------------------------------------------ presets
@@ -146,6 +168,7 @@ class MergedCases:
 
     columns: dict[str, list[Any]]
     size: int
+    complete: frozenset[str]  #: the columns that hold no None
 
     def case(self, index: int) -> dict[str, Any]:
         """Case ``index`` as a nested object (absent leaves left out)."""
@@ -179,7 +202,7 @@ def merge_presets(
     # The schema's own rule first (as the pydantic path, which checks it before any preset).
     flat = _given(columns, RAIL_FLAT, n)
     directional = _given(columns, RAIL_DIRECTIONAL, n)
-    both = [i for i in range(n) if flat[i] and directional[i]]
+    both = [i for i in range(n) if flat[i] and directional[i]] if any(flat) else []
     if both:
         field = f"{_where(prefix, both[0])}rail"
         raise ProblemError(
@@ -192,37 +215,52 @@ def merge_presets(
         groups.setdefault(name, []).append(i)
     bases = {name: _preset(name) for name in groups}  # 404 for an unknown preset
     merged: dict[str, list[Any]] = {}
+    complete: set[str] = set()  # columns known to hold no None (each None scan costs)
     for path in DOMAIN_LEAVES:
         if path in RAIL_DIRECTIONAL:
             continue
         column = columns[path]
-        if None in column:
+        if None not in column:
+            complete.add(path)
+        else:
+            filled = 0
             for name, rows in groups.items():
                 default = bases[name].leaves.get(path)
                 if default is None:
                     continue
+                filled += 1
                 if len(groups) == 1:
-                    column = [default if v is None else v for v in column]
+                    column = (
+                        [default] * n  # no case gives it
+                        if column[0] is None and column.count(None) == n
+                        else [default if v is None else v for v in column]
+                    )
                 else:
                     column = list(column)
                     for i in rows:
                         if column[i] is None:
                             column[i] = default
+            if filled == len(groups):
+                complete.add(path)
         merged[path] = column
-    merged.update(_merge_rail(groups, bases, columns, flat, directional))
-    missing = _missing(merged, flat, prefix)
+    merged.update(_merge_rail(groups, bases, columns, flat, directional, complete))
+    missing = _missing(merged, complete, flat, prefix)
     if missing:
         raise ProblemError(422, f"{missing[0]['field']}: {missing[0]['message']}", missing[:50])
-    return MergedCases({p: merged[p] for p in DOMAIN_LEAVES}, n)
+    return MergedCases({p: merged[p] for p in DOMAIN_LEAVES}, n, frozenset(complete))
 
 
 def _given(columns: dict[str, list[Any]], paths: Iterable[str], n: int) -> list[bool]:
-    given = [False] * n
+    """Which cases give any of the leaves ``paths``."""
+    given: list[bool] | None = None
     for p in paths:
         column = columns[p]
+        if None not in column:
+            return [True] * n
         if column.count(None) != n:
-            given = [g or v is not None for g, v in zip(given, column, strict=True)]
-    return given
+            mine = [v is not None for v in column]
+            given = mine if given is None else [a or b for a, b in zip(given, mine, strict=True)]
+    return given if given is not None else [False] * n
 
 
 def _merge_rail(
@@ -231,9 +269,11 @@ def _merge_rail(
     columns: dict[str, list[Any]],
     flat: list[bool],
     directional: list[bool],
+    complete: set[str],
 ) -> dict[str, list[Any]]:
     """The six directional rail columns (``flat``: the case gave the rail in the contact
-    direction; ``directional``: as vertical/lateral modes)."""
+    direction; ``directional``: as vertical/lateral modes); adds those with no None to
+    ``complete``."""
     out: dict[str, list[Any]] = {}
     for j, path in enumerate(RAIL_DIRECTIONAL):
         given = columns[path]
@@ -255,15 +295,19 @@ def _merge_rail(
                 # The preset's rail applies unless the case gives the other form of rail.
                 if column[i] is None and not flat[i] and (base.directional or not directional[i]):
                     column[i] = default
+        if None not in column:
+            complete.add(path)
         out[path] = column
     return out
 
 
-def _missing(merged: dict[str, list[Any]], flat: list[bool], prefix: str) -> list[dict[str, str]]:
+def _missing(
+    merged: dict[str, list[Any]], complete: set[str], flat: list[bool], prefix: str
+) -> list[dict[str, str]]:
     errors: list[dict[str, str]] = []
     reported: set[tuple[int, str]] = set()
     for path in DOMAIN_LEAVES:
-        if path not in REQUIRED or None not in merged[path]:
+        if path not in REQUIRED or path in complete:
             continue
         for i, value in enumerate(merged[path]):
             if value is not None:
@@ -287,21 +331,38 @@ class IrregularInputError(Exception):
     """The fast path declines a body; the pydantic models decide."""
 
 
-def build_batch(merged: MergedCases) -> CaseBatch:
-    """The domain's batch arrays of merged cases (an absent defaulted leaf is NaN)."""
+def build_batch(merged: MergedCases, decoded_fast: bool = False) -> CaseBatch:
+    """The domain's batch arrays of merged cases (an absent defaulted leaf is NaN).
+
+    ``decoded_fast``: the cases come from msgspec, which reads ``1e400`` as inf and a CSV
+    ``nan`` as NaN where the schema refuses both: any such value declines the fast path
+    (:class:`IrregularInputError`), so that the schema words the error.
+    """
     arrays: dict[str, Any] = {}
+    complete: list[str] = []
     for path, column in merged.columns.items():
         if path in LABEL_LEAVES:
             arrays[path] = sliding_direction(column)
-        elif None in column:
-            arrays[path] = np.array([math.nan if v is None else v for v in column], dtype=float)
+        elif path in merged.complete:
+            complete.append(path)
         else:
-            arrays[path] = np.array(column, dtype=float)
+            if decoded_fast and not all(math.isfinite(v) for v in column if v is not None):
+                raise IrregularInputError
+            arrays[path] = np.array([math.nan if v is None else v for v in column], dtype=float)
+    # The complete columns in one array: one conversion and one finiteness check.
+    block = np.array([merged.columns[p] for p in complete], dtype=float)
+    if decoded_fast and not np.isfinite(block).all():
+        raise IrregularInputError
+    arrays.update(zip(complete, block, strict=True))
     return CaseBatch.from_columns(arrays)
 
 
 def _from_objects(items: Sequence[Any], prefix: str) -> MergedCases:
     return merge_presets([c.preset for c in items], _read_columns(items), prefix)
+
+
+def _fast_batch(items: Sequence[Any], prefix: str) -> CaseBatch:
+    return build_batch(_from_objects(items, prefix), decoded_fast=True)
 
 
 # ------------------------------------------------------------------ entry points
@@ -340,18 +401,10 @@ def _fast(decode: Any, body: Any) -> Any:
         raise IrregularInputError from None
 
 
-def _finite(batch: CaseBatch) -> CaseBatch:
-    # msgspec reads 1e400 as inf, which the schema refuses: let the schema say so.
-    for name in CASE_LAYOUT:
-        if np.isinf(getattr(batch, name)).any():
-            raise IrregularInputError
-    return batch
-
-
 def case_from_json(body: bytes) -> CaseBatch:
     """One case body to the domain's batch of one."""
     try:
-        return _finite(build_batch(_from_objects([_fast(_CASE_DECODER.decode, body)], "")))
+        return _fast_batch([_fast(_CASE_DECODER.decode, body)], "")
     except IrregularInputError:
         case = _validated(_CASE_ADAPTER.validate_json, body)
         return build_batch(_from_objects([case], ""))
@@ -362,7 +415,7 @@ def batch_from_json(body: bytes, limit: int) -> CaseBatch:
     try:
         cases = _fast(_BATCH_DECODER.decode, body).cases
         check_count(len(cases), limit)
-        return _finite(build_batch(_from_objects(cases, "cases.")))
+        return _fast_batch(cases, "cases.")
     except IrregularInputError:
         cases = _validated(_BATCH_ADAPTER.validate_json, body).cases
         check_count(len(cases), limit)
@@ -374,7 +427,7 @@ def batch_from_csv(body: bytes, limit: int) -> CaseBatch:
     rows = csv_rows(body)
     check_count(len(rows), limit)
     try:
-        return _finite(build_batch(_from_objects(_fast(_convert_rows, rows), "cases.")))
+        return _fast_batch(_fast(_convert_rows, rows), "cases.")
     except IrregularInputError:
         cases = _validated(_BATCH_ADAPTER.validate_python, {"cases": rows}).cases
         return build_batch(_from_objects(cases, "cases."))

@@ -136,14 +136,19 @@ def _csv_columns(model: type[BaseModel], prefix: str = "") -> list[str]:
 CSV_COLUMNS = tuple(_csv_columns(Prediction))
 
 
-def _cell(v: Any) -> Any:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if v is None:
-        return ""
-    if isinstance(v, list):  # the scope warnings: their codes, ';'-joined
-        return ";".join(w.code for w in v)
-    return v
+_ROW = attrgetter(*CSV_COLUMNS[:-1])
+if CSV_COLUMNS[-1] != "scope.warnings":
+    raise ImportError("records_csv writes the scope warnings as the last column")
+
+
+def _csv_row(record: Any) -> list[Any]:
+    # Booleans as true/false, absent numbers as empty cells, the warnings as ';'-joined codes.
+    row: list[Any] = [
+        ("true" if v else "false") if v.__class__ is bool else ("" if v is None else v)
+        for v in _ROW(record)
+    ]
+    row.append(";".join(w.code for w in record.scope.warnings))
+    return row
 
 
 def records_csv(records: list[Any]) -> bytes:
@@ -151,11 +156,8 @@ def records_csv(records: list[Any]) -> bytes:
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(CSV_COLUMNS)
-    writer.writerows([_cell(v) for v in _ROW(r)] for r in records)
+    writer.writerows(map(_csv_row, records))
     return out.getvalue().encode()
-
-
-_ROW = attrgetter(*CSV_COLUMNS)
 
 
 def _finite(x: Any) -> float | None:

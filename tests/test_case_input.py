@@ -261,3 +261,13 @@ def test_rail_forms(case: dict[str, Any], field: str | None) -> None:
     else:
         assert isinstance(result, ProblemError)
         assert field in [e["field"] for e in result.errors or []]
+
+
+@pytest.mark.parametrize("cell", ["nan", "inf", "-inf", "1e400"])
+def test_csv_numbers_that_are_not_finite_are_refused(cell: str) -> None:
+    # Python reads these cells as floats and msgspec takes them; the schema does not, and it
+    # words the problem.
+    body = f"preset,wheel.mass\nmeehan2020,{cell}\n".encode()
+    problem = _outcome(case_input.batch_from_csv, body, LIMIT)
+    assert isinstance(problem, ProblemError) and problem.status == 422
+    assert [e["field"] for e in problem.errors or []] == ["cases.0.wheel.mass"]
