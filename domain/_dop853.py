@@ -5,6 +5,9 @@ Equations I*, 2nd ed., Springer 1993, §II.10), as tabulated in SciPy's
 ``scipy/integrate/_ivp/dop853_coefficients.py`` (BSD-3-Clause), written out here so that the
 compiled kernel does not depend on a private SciPy module. Stages 0–11 form the step, stage 12
 is f at the new point (FSAL), stages 13–15 are the extra stages of the dense output.
+
+The rows look alike because they are a Butcher tableau: data, written out once, and checked
+value for value against SciPy's by tests/test_kernel_drift.py.
 """
 
 from __future__ import annotations

@@ -59,7 +59,17 @@ assert DE_BEER_VELOCITY_2 == _VELOCITY_RATIO * DE_BEER_VELOCITY_1
 
 @numba.njit(cache=True, inline="always", fastmath={"contract"})
 def friction(xi: float, p: NDArray[np.float64]) -> float:
-    """de Beer μ(ξ) (5), the same curve as :func:`domain.creep.de_beer_friction`."""
+    """de Beer μ(ξ) (5), the same curve as :func:`domain.creep.de_beer_friction`.
+
+    Examples
+    --------
+    >>> from domain.batch import CaseBatch
+    >>> from domain.parameters import MEEHAN2020
+    >>> from domain.simulation import kernel_parameters
+    >>> p = kernel_parameters(CaseBatch.from_case(MEEHAN2020))[0]
+    >>> print(f"{friction(0.016, p):.4f} {friction(-0.016, p):.4f}")  # Table 1, odd in ξ
+    0.3308 -0.3308
+    """
     a = abs(xi)
     u = a * p[Param.NORMALISED_PER_CREEPAGE]
     g = u * (1.0 - u * (1.0 / 3.0 - u * (1.0 / 27.0))) if u <= 3.0 else 1.0
@@ -84,7 +94,20 @@ def contact_forces(
     rail_displacement: float,
     p: NDArray[np.float64],
 ) -> tuple[float, float, float]:
-    """Dynamic normal force F_N (3) [N], creepage ξ (6) [-] and friction force F_f (4) [N]."""
+    """Dynamic normal force F_N (3) [N], creepage ξ (6) [-] and friction force F_f (4) [N].
+
+    Examples
+    --------
+    At rest the creepage is the nominal one and the friction force is d_w μ(ξ_o) N:
+
+    >>> from domain.batch import CaseBatch
+    >>> from domain.parameters import MEEHAN2020
+    >>> from domain.simulation import kernel_parameters
+    >>> p = kernel_parameters(CaseBatch.from_case(MEEHAN2020))[0]
+    >>> f_n, xi, f_f = contact_forces(0.0, 0.0, 0.0, p)
+    >>> print(f"{f_n:.1f} N, {xi:.4f}, {f_f:.1f} N")
+    0.0 N, 0.0160, -330.8 N
+    """
     f_n = p[Param.CONTACT_STIFFNESS] * (
         wheel_displacement * p[Param.SIN_MODE_ANGLE] - rail_displacement
     )
@@ -97,7 +120,19 @@ def contact_forces(
 def rhs(
     y0: float, y1: float, y2: float, y3: float, p: NDArray[np.float64]
 ) -> tuple[float, float, float, float]:
-    """Equations (1)–(2) for the state (y_w, ẏ_w, y_r, ẏ_r): its time derivative."""
+    """Equations (1)–(2) for the state (y_w, ẏ_w, y_r, ẏ_r): its time derivative.
+
+    Examples
+    --------
+    At rest with θ_c = q = 0 only the friction force acts on the wheel, −F_f cos q / m_w:
+
+    >>> from domain.batch import CaseBatch
+    >>> from domain.parameters import MEEHAN2020
+    >>> from domain.simulation import kernel_parameters
+    >>> p = kernel_parameters(CaseBatch.from_case(MEEHAN2020))[0]
+    >>> print(" ".join(f"{x:.3f}" for x in rhs(0.0, 0.0, 0.0, 0.0, p)))
+    0.000 4.440 0.000 0.000
+    """
     f_n, _, f_f = contact_forces(y0, y1, y2, p)
     a_w = (
         -p[Param.WHEEL_DAMPING] * y1

@@ -236,10 +236,19 @@ def check_case(batch: CaseBatch) -> None:
     ------
     SimulationInputError
         Where cos q or cos θ_c vanishes: the creepage (6) divides by both.
+
+    Examples
+    --------
+    >>> from domain.parameters import MEEHAN2020
+    >>> check_case(CaseBatch.from_case(MEEHAN2020, contact_angle=np.pi / 2))
+    Traceback (most recent call last):
+    ...
+    domain.simulation.SimulationInputError: contact_angle: ... needs a contact angle below π/2
     """
-    for name in ("contact_angle", "mode_angle"):  # q defaults to θ_c: name θ_c first
+    # q defaults to θ_c: name θ_c first.
+    for name, angle in (("contact_angle", "a contact angle"), ("mode_angle", "a mode angle")):
         if np.any(np.cos(getattr(batch, name)) <= 1e-9):
-            raise SimulationInputError(name, "the simulation needs an angle below π/2 rad")
+            raise SimulationInputError(name, f"the simulation needs {angle} below π/2")
 
 
 def kernel_parameters(batch: CaseBatch) -> Array:
@@ -302,7 +311,17 @@ def wheel_frequency(batch: CaseBatch) -> Array:
 
 
 def default_sample_rate(batch: CaseBatch) -> Array:
-    """:data:`SAMPLES_PER_PERIOD` samples per period of the bare wheel mode [Hz]."""
+    """:data:`SAMPLES_PER_PERIOD` samples per period of the bare wheel mode [Hz].
+
+    Examples
+    --------
+    The paper sampled about 20 times per period of the bare wheel mode (1101.7 Hz):
+
+    >>> from domain.parameters import MEEHAN2020_STIFFNESS
+    >>> rate = default_sample_rate(CaseBatch.from_case(MEEHAN2020_STIFFNESS))[0]
+    >>> print(f"{rate:.0f} Hz = {SAMPLES_PER_PERIOD} x {rate / SAMPLES_PER_PERIOD:.1f} Hz")
+    22035 Hz = 20 x 1101.7 Hz
+    """
     result: Array = SAMPLES_PER_PERIOD * wheel_frequency(batch)
     return result
 
@@ -318,12 +337,23 @@ def run_sample_rate(
         For a duration outside (0, :data:`MAX_DURATION`] s, a rate below
         :data:`MIN_SAMPLES_PER_PERIOD` samples per wheel period, or more than
         :data:`MAX_SAMPLES` samples in a run.
+
+    Examples
+    --------
+    >>> from domain.parameters import MEEHAN2020
+    >>> batch = CaseBatch.from_case(MEEHAN2020)
+    >>> run_sample_rate(batch, 3.0).round(0)
+    array([22035.])
+    >>> run_sample_rate(batch, 3.0, 1000.0)
+    Traceback (most recent call last):
+    ...
+    domain.simulation.SimulationInputError: sample_rate: at least 8 samples ... >= 8813.86 Hz
     """
     if not (math.isfinite(duration) and 0 < duration <= MAX_DURATION):
         raise SimulationInputError("duration", f"{duration!r} s is outside (0, {MAX_DURATION:g}] s")
     natural = wheel_frequency(batch).ravel()
     rate = (
-        SAMPLES_PER_PERIOD * natural
+        default_sample_rate(batch).ravel()
         if sample_rate is None
         else np.broadcast_to(np.asarray(sample_rate, float), natural.shape).copy()
     )
@@ -495,6 +525,17 @@ def simulate_batch(
     """Integrate every case of a batch, the cases in parallel over the cores.
 
     The same as :func:`simulate` case by case; returns None when stopped.
+
+    Examples
+    --------
+    Table 1 at 0.16 rad and two angles of attack: the larger creepage settles louder, while
+    the smaller one, nearer the friction peak where the curve falls more steeply, grows faster:
+
+    >>> from domain.parameters import MEEHAN2020_VISCOUS
+    >>> batch = CaseBatch.from_case(MEEHAN2020_VISCOUS, angle_of_attack=[0.012, 0.016])
+    >>> runs = simulate_batch(batch, duration=1.5)
+    >>> [round(r.velocity_amplitude, 2) for r in runs], [round(r.growth_rate, 1) for r in runs]
+    ([0.2, 0.28], [6.4, 5.0])
     """
     rate = run_sample_rate(case, duration, sample_rate)
     params = kernel_parameters(case)

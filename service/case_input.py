@@ -9,9 +9,10 @@ request all become a :class:`domain.batch.CaseBatch` through the same three step
    distinct preset, applies the rail-form rule and names every missing field;
 3. **build**: :func:`build_batch` turns the merged columns into the domain's arrays.
 
-JSON is decoded by msgspec first (the fast path); whenever that decoder refuses a body, the
-pydantic models decide, and their error messages are the service's contract. Past decoding
-the two paths share every step, so they cannot disagree on an accepted body.
+JSON (and CSV rows) are decoded by msgspec first, into structs that carry the pydantic models'
+fields, bounds and validators (:mod:`service.struct_models`); whenever that decoder refuses a
+body, the pydantic models decide, and their error messages are the service's contract. Past
+decoding the two paths share every step.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from pydantic import BaseModel, TypeAdapter, ValidationError
 from domain.batch import CASE_LAYOUT, DEFAULTED_FIELDS, CaseBatch, sliding_direction
 from domain.parameters import PRESETS
 from service.problems import ProblemError, from_validation_errors
-from service.schemas import RAIL_FORMS_MESSAGE, BatchRequest, Case
+from service.schemas import BatchRequest, Case
 from service.struct_models import struct_for
 
 # ------------------------------------------------------------------ the leaf table
@@ -59,17 +60,20 @@ def _leaf_paths(model: type[BaseModel], prefix: str = "") -> list[str]:
 #: Every leaf of a case body, derived from :class:`service.schemas.Case`.
 LEAVES: tuple[str, ...] = tuple(_leaf_paths(Case))
 #: The rail in the contact direction (it stands for both the vertical and the lateral form).
-RAIL_FLAT = ("rail.mass", "rail.damping", "rail.stiffness")
+RAIL_FLAT = tuple(p for p in LEAVES if p.startswith("rail.") and p.count(".") == 1)
 #: The leaves the domain takes (:data:`domain.batch.CASE_LAYOUT`), in the schema's order.
 DOMAIN_LEAVES = tuple(p for p in LEAVES if p not in RAIL_FLAT)
 RAIL_DIRECTIONAL = tuple(p for p in DOMAIN_LEAVES if p.startswith("rail."))
+#: The contact-direction leaf each vertical or lateral rail leaf takes its value from.
+FLAT_OF = {p: f"rail.{p.rsplit('.', 1)[1]}" for p in RAIL_DIRECTIONAL}
+_FIRST_OF_FLAT = {f: next(p for p in RAIL_DIRECTIONAL if FLAT_OF[p] == f) for f in RAIL_FLAT}
 _FIELD_OF = {path: name for name, path in CASE_LAYOUT.items()}
 #: Leaves without which a case cannot be computed (the domain's defaulted fields aside).
 REQUIRED = frozenset(p for p in DOMAIN_LEAVES if _FIELD_OF[p] not in DEFAULTED_FIELDS)
 #: Leaves holding a label rather than a number.
 LABEL_LEAVES = frozenset({"wheel.position"})
 
-if set(DOMAIN_LEAVES) != set(CASE_LAYOUT.values()) or len(RAIL_DIRECTIONAL) != 6:
+if set(DOMAIN_LEAVES) != set(CASE_LAYOUT.values()) or set(FLAT_OF.values()) != set(RAIL_FLAT):
     raise ImportError("service.schemas.Case and domain.batch.CASE_LAYOUT describe different cases")
 
 
@@ -199,17 +203,9 @@ def merge_presets(
     batch, so that problems name ``cases.3.wheel.mass``.
     """
     n = len(presets)
-    # The schema's own rule first (as the pydantic path, which checks it before any preset).
+    # A case gives one form of rail at most: both decoders refuse both (Rail's validator).
     flat = _given(columns, RAIL_FLAT, n)
     directional = _given(columns, RAIL_DIRECTIONAL, n)
-    both = [i for i in range(n) if flat[i] and directional[i]] if any(flat) else []
-    if both:
-        field = f"{_where(prefix, both[0])}rail"
-        raise ProblemError(
-            422,
-            f"{field}: {RAIL_FORMS_MESSAGE}",
-            [{"field": field, "message": RAIL_FORMS_MESSAGE, "type": "value_error"}],
-        )
     groups: dict[str | None, list[int]] = {}
     for i, name in enumerate(presets):
         groups.setdefault(name, []).append(i)
@@ -277,7 +273,7 @@ def _merge_rail(
     out: dict[str, list[Any]] = {}
     for j, path in enumerate(RAIL_DIRECTIONAL):
         given = columns[path]
-        flat_leaf = columns[RAIL_FLAT[j % 3]]
+        flat_leaf = columns[FLAT_OF[path]]
         column = (
             [f if is_flat else v for v, f, is_flat in zip(given, flat_leaf, flat, strict=True)]
             if any(flat)
@@ -304,23 +300,31 @@ def _merge_rail(
 def _missing(
     merged: dict[str, list[Any]], complete: set[str], flat: list[bool], prefix: str
 ) -> list[dict[str, str]]:
+    """Every required leaf still absent: the non-rail leaves leaf by leaf, then the rail case
+    by case (a contact-direction rail under its own leaf names)."""
     errors: list[dict[str, str]] = []
-    reported: set[tuple[int, str]] = set()
+
+    def add(i: int, field: str, message: str) -> None:
+        errors.append(
+            {"field": f"{_where(prefix, i)}{field}", "message": message, "type": "missing"}
+        )
+
     for path in DOMAIN_LEAVES:
-        if path not in REQUIRED or path in complete:
-            continue
-        for i, value in enumerate(merged[path]):
-            if value is not None:
-                continue
-            field, message = path, "Field required"
-            if path in RAIL_DIRECTIONAL and flat[i]:
-                field = RAIL_FLAT[RAIL_DIRECTIONAL.index(path) % 3]
-                message = "Field required with the rail given in the contact direction"
-            if (i, field) not in reported:
-                reported.add((i, field))
-                errors.append(
-                    {"field": f"{_where(prefix, i)}{field}", "message": message, "type": "missing"}
-                )
+        if path in REQUIRED and path not in complete and path not in FLAT_OF:
+            for i, value in enumerate(merged[path]):
+                if value is None:
+                    add(i, path, "Field required")
+    rail = [p for p in RAIL_DIRECTIONAL if p in REQUIRED and p not in complete]
+    if rail:
+        for i in range(len(flat)):
+            if flat[i]:
+                for leaf in RAIL_FLAT:
+                    if merged[_FIRST_OF_FLAT[leaf]][i] is None:
+                        add(i, leaf, "Field required with the rail given in the contact direction")
+            else:
+                for p in rail:
+                    if merged[p][i] is None:
+                        add(i, p, "Field required")
     return errors
 
 
@@ -331,13 +335,8 @@ class IrregularInputError(Exception):
     """The fast path declines a body; the pydantic models decide."""
 
 
-def build_batch(merged: MergedCases, decoded_fast: bool = False) -> CaseBatch:
-    """The domain's batch arrays of merged cases (an absent defaulted leaf is NaN).
-
-    ``decoded_fast``: the cases come from msgspec, which reads ``1e400`` as inf and a CSV
-    ``nan`` as NaN where the schema refuses both: any such value declines the fast path
-    (:class:`IrregularInputError`), so that the schema words the error.
-    """
+def build_batch(merged: MergedCases) -> CaseBatch:
+    """The domain's batch arrays of merged cases (an absent defaulted leaf is NaN)."""
     arrays: dict[str, Any] = {}
     complete: list[str] = []
     for path, column in merged.columns.items():
@@ -346,14 +345,11 @@ def build_batch(merged: MergedCases, decoded_fast: bool = False) -> CaseBatch:
         elif path in merged.complete:
             complete.append(path)
         else:
-            if decoded_fast and not all(math.isfinite(v) for v in column if v is not None):
-                raise IrregularInputError
             arrays[path] = np.array([math.nan if v is None else v for v in column], dtype=float)
-    # The complete columns in one array: one conversion and one finiteness check.
-    block = np.array([merged.columns[p] for p in complete], dtype=float)
-    if decoded_fast and not np.isfinite(block).all():
-        raise IrregularInputError
-    arrays.update(zip(complete, block, strict=True))
+    # The complete columns in one array: one conversion for them all.
+    arrays.update(
+        zip(complete, np.array([merged.columns[p] for p in complete], float), strict=True)
+    )
     return CaseBatch.from_columns(arrays)
 
 
@@ -362,7 +358,7 @@ def _from_objects(items: Sequence[Any], prefix: str) -> MergedCases:
 
 
 def _fast_batch(items: Sequence[Any], prefix: str) -> CaseBatch:
-    return build_batch(_from_objects(items, prefix), decoded_fast=True)
+    return build_batch(_from_objects(items, prefix))
 
 
 # ------------------------------------------------------------------ entry points
@@ -440,6 +436,12 @@ def _convert_rows(rows: list[dict[str, Any]]) -> Any:
 def batch_from_cases(cases: Sequence[Case], prefix: str = "cases.") -> CaseBatch:
     """Validated case models to the domain's batch."""
     return build_batch(_from_objects(cases, prefix))
+
+
+def batch_from_stored(case: dict[str, Any]) -> CaseBatch:
+    """A stored case (a job's request, as :func:`resolved_case` wrote it, or an earlier
+    release did) to the domain's batch of one, validated again."""
+    return batch_from_cases([_validated(_CASE_ADAPTER.validate_python, case)], prefix="")
 
 
 def resolved_case(case: Case) -> dict[str, Any]:

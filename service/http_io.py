@@ -1,12 +1,8 @@
-"""Reading request bodies within the size limit, and choosing the response format."""
+"""Reading request bodies within the size limit, and choosing the formats of both ways."""
 
 from __future__ import annotations
 
-from typing import Any
-
-import orjson
 from fastapi import Request
-from fastapi.responses import Response
 
 from service.problems import ProblemError
 
@@ -51,11 +47,3 @@ def wants(request: Request, default: str) -> str:
     if JSON in accept and CSV not in accept:
         return JSON
     return default
-
-
-def json_response(
-    content: Any, status_code: int = 200, headers: dict[str, str] | None = None
-) -> Response:
-    return Response(
-        orjson.dumps(content), status_code=status_code, media_type=JSON, headers=headers
-    )

@@ -50,11 +50,6 @@ else:
     WarningLabel = Literal[tuple(WARNING_LABELS.values())]
     PositionLabel = Literal[tuple(POSITION_LABELS.values())]
 
-#: Why a rail given in both forms is refused (the schema's and the fast path's words).
-RAIL_FORMS_MESSAGE = (
-    "give the rail either as mass/damping/stiffness or as vertical/lateral, not both"
-)
-
 
 def _angle(description: str, note: str = "") -> Any:
     """An angle field [rad] in [0, π/2]: the description says which angle, the note more."""
@@ -109,7 +104,9 @@ class Rail(_Input):
     def _one_form(self) -> Rail:
         flat = (self.mass, self.damping, self.stiffness) != (None, None, None)
         if flat and (self.vertical is not None or self.lateral is not None):
-            raise ValueError(RAIL_FORMS_MESSAGE)
+            raise ValueError(
+                "give the rail either as mass/damping/stiffness or as vertical/lateral, not both"
+            )
         return self
 
 

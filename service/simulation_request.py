@@ -37,7 +37,7 @@ def prepare(body: bytes) -> dict[str, Any]:
     case = Case.model_validate(request.model_dump(exclude={"simulation"}))
     resolved = case_input.resolved_case(case)
     settings = request.simulation or SimulationSettings()
-    batch = CaseBatch.from_case(resolved)
+    batch = case_input.batch_from_stored(resolved)
     try:
         check_case(batch)
         rate = float(run_sample_rate(batch, settings.duration, settings.sample_rate)[0])
@@ -48,4 +48,4 @@ def prepare(body: bytes) -> dict[str, Any]:
 
 def request_case(request: dict[str, Any]) -> CaseBatch:
     """The domain batch of a stored job request."""
-    return CaseBatch.from_case(request["case"])
+    return case_input.batch_from_stored(request["case"])

@@ -1,4 +1,5 @@
-"""msgspec structs generated from the pydantic models: the same fields, bounds and defaults.
+"""msgspec structs generated from the pydantic models: the same fields, bounds, defaults and
+"after" model validators.
 
 pydantic validates 10,000 cases in about half a second, many times the prediction itself;
 msgspec decodes into these structs (and encodes them) at a small fraction of that. The
@@ -8,6 +9,7 @@ them (:mod:`service.responses`); the pydantic models stay the single definition 
 
 from __future__ import annotations
 
+import sys
 import types
 from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
@@ -22,8 +24,34 @@ def _meta(metadata: list[Any]) -> msgspec.Meta:
         for kind in ("gt", "ge", "lt", "le"):
             if isinstance(m, getattr(annotated_types, kind.capitalize())):
                 bounds[kind] = getattr(m, kind)
+        if getattr(m, "allow_inf_nan", None) is False:
+            # Finite, as pydantic's allow_inf_nan=False: ±inf and NaN fail these bounds.
+            bounds.setdefault("ge", -sys.float_info.max)
+            bounds.setdefault("le", sys.float_info.max)
+    if "gt" in bounds:
+        bounds.pop("ge", None)
+    if "lt" in bounds:
+        bounds.pop("le", None)
     meta: Any = msgspec.Meta  # its overloads cannot type a computed set of bounds
     return meta(**bounds)  # type: ignore[no-any-return]
+
+
+def _post_init(model: type[BaseModel]) -> dict[str, Any]:
+    """``__post_init__`` running the model's "after" validators on the struct (they read
+    attributes only); a ValueError they raise becomes msgspec's ValidationError."""
+    checks = [
+        d.func
+        for d in model.__pydantic_decorators__.model_validators.values()
+        if d.info.mode == "after"
+    ]
+    if not checks:
+        return {}
+
+    def post_init(self: Any) -> None:
+        for check in checks:
+            check(self)
+
+    return {"__post_init__": post_init}
 
 
 def _translate(annotation: Any, metadata: list[Any]) -> Any:
@@ -65,6 +93,7 @@ def struct_for(model: type[BaseModel]) -> Any:
         _BUILT[model] = msgspec.defstruct(
             f"Fast{model.__name__}",
             fields,
+            namespace=_post_init(model),
             forbid_unknown_fields=True,
             kw_only=True,
             gc=False,

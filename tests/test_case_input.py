@@ -145,45 +145,115 @@ def _pydantic_case(body: bytes) -> CaseBatch:
 def _agree(service: CaseBatch | ProblemError, schema: CaseBatch | ProblemError) -> None:
     if isinstance(schema, ProblemError):
         assert isinstance(service, ProblemError), schema.detail
-        assert service.status == schema.status
-        assert service.detail == schema.detail or service.status == 422
+        assert (service.status, service.detail, service.errors) == (
+            schema.status,
+            schema.detail,
+            schema.errors,
+        )
     else:
         assert not isinstance(service, ProblemError), service.detail
         _equal(service, schema)
 
 
-def _decodes(body: bytes, model: type[Any]) -> bool:
+def _without_nulls(node: dict[str, Any]) -> dict[str, Any]:
+    """An explicit null is an absent field (the schema's default)."""
+    return {
+        k: _without_nulls(v) if isinstance(v, dict) else v for k, v in node.items() if v is not None
+    }
+
+
+def merged_by_dicts(case: dict[str, Any]) -> CaseBatch | None:
+    """An independent merge: the previous release's nested-dict update (service/cases.py
+    merged_case of 912eeae), read by the domain's own CaseBatch.from_case. A rail form that
+    differs from the preset's replaces it whole; a contact-direction rail stands for equal
+    vertical and lateral modes. None where a required value is missing."""
+    name = case.get("preset")
+    base: dict[str, Any] = copy.deepcopy(PRESETS[name]) if name else {}
+    given = _without_nulls({k: v for k, v in case.items() if k != "preset"})
+    rail = given.get("rail", {})
+    flat_keys = ("mass", "damping", "stiffness")
+    if any(k in rail for k in flat_keys) or (
+        "mass" in base.get("rail", {}) and ("vertical" in rail or "lateral" in rail)
+    ):
+        base.pop("rail", None)
+    for key, value in given.items():
+        node = base.setdefault(key, {})
+        for k, v in value.items():
+            if isinstance(v, dict):
+                node.setdefault(k, {}).update(v)
+            else:
+                node[k] = v
+    rail = base.get("rail", {})
+    if any(k in rail for k in flat_keys):
+        one = {k: rail[k] for k in flat_keys if k in rail}
+        base["rail"] = {"vertical": one, "lateral": one}
     try:
-        msgspec.json.decode(body, type=struct_for(model))
-    except (msgspec.DecodeError, msgspec.ValidationError):
-        return False
-    return True
+        return CaseBatch.from_case(base)
+    except TypeError:  # a missing field
+        return None
 
 
-def test_json_batches_agree_with_the_schema_path() -> None:
+def _agree_with_dict_merge(service: CaseBatch, items: list[dict[str, Any]]) -> None:
+    for i, item in enumerate(items):
+        expected = merged_by_dicts(item)
+        assert expected is not None, item
+        for f in fields(expected):
+            np.testing.assert_array_equal(
+                getattr(service, f.name)[i], getattr(expected, f.name)[0], err_msg=f.name
+            )
+
+
+class _SchemaCalls:
+    """Counts how often the service fell back to the pydantic models."""
+
+    def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
+        self.count = 0
+        real = case_input._validated
+
+        def counted(parse: Any, body: Any) -> Any:
+            self.count += 1
+            return real(parse, body)
+
+        monkeypatch.setattr(case_input, "_validated", counted)
+
+    def fast(self, before: int, result: CaseBatch | ProblemError) -> bool:
+        """The fast path alone produced ``result``, a batch."""
+        return self.count == before and isinstance(result, CaseBatch)
+
+
+def test_json_batches_agree_with_the_schema_path(monkeypatch: pytest.MonkeyPatch) -> None:
     rng = np.random.default_rng(20261213)
+    calls = _SchemaCalls(monkeypatch)
     compared = 0
     for _ in range(300):
         items = [random_case(rng) for _ in range(rng.integers(1, 5))]
         body = json.dumps({"cases": items}).encode()  # json writes 10**400 as a literal
+        before = calls.count
         service = _outcome(case_input.batch_from_json, body, LIMIT)
+        compared += calls.fast(before, service)
         schema = _outcome(_pydantic_batch, body)
         _agree(service, schema)
-        compared += _decodes(body, BatchRequest) and not isinstance(schema, ProblemError)
-    # Most bodies must reach the comparison of two computed batches (the fast decoder took
-    # them and the schema accepted them): 166 of these 300 batches of one to four cases.
+        if isinstance(service, CaseBatch):
+            _agree_with_dict_merge(service, items)
+    # Most bodies must reach the comparison of two computed batches by the fast path alone:
+    # 166 of these 300 batches of one to four cases.
     assert compared >= 150
 
 
-def test_single_cases_agree_with_the_schema_path() -> None:
+def test_single_cases_agree_with_the_schema_path(monkeypatch: pytest.MonkeyPatch) -> None:
     rng = np.random.default_rng(7)
+    calls = _SchemaCalls(monkeypatch)
     compared = 0
     for _ in range(300):
-        body = json.dumps(random_case(rng)).encode()
+        item = random_case(rng)
+        body = json.dumps(item).encode()
+        before = calls.count
         service = _outcome(case_input.case_from_json, body)
+        compared += calls.fast(before, service)
         schema = _outcome(_pydantic_case, body)
         _agree(service, schema)
-        compared += _decodes(body, Case) and not isinstance(schema, ProblemError)
+        if isinstance(service, CaseBatch):
+            _agree_with_dict_merge(service, [item])
     assert compared >= 210  # 236 of 300
 
 
@@ -206,13 +276,16 @@ def _flat(case: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def test_csv_batches_agree_with_the_schema_path() -> None:
+def test_csv_batches_agree_with_the_schema_path(monkeypatch: pytest.MonkeyPatch) -> None:
     rng = np.random.default_rng(11)
+    calls = _SchemaCalls(monkeypatch)
     compared = 0
     for _ in range(200):
         rows = [_flat(random_case(rng)) for _ in range(rng.integers(1, 5))]
         body = _csv(rows)
+        before = calls.count
         service = _outcome(case_input.batch_from_csv, body, LIMIT)
+        compared += calls.fast(before, service)
         try:
             parsed = case_input.csv_rows(body)
         except ProblemError as exc:
@@ -220,7 +293,6 @@ def test_csv_batches_agree_with_the_schema_path() -> None:
         else:
             schema = _outcome(_pydantic_batch, {"cases": parsed})
         _agree(service, schema)
-        compared += not isinstance(schema, ProblemError)
     assert compared >= 100  # 117 of 200
 
 
@@ -232,7 +304,7 @@ def test_the_common_bodies_take_the_fast_decoder() -> None:
         [{"preset": "meehan2020"}, {"preset": "meehan2020-stiffness"}, full],
     ):
         body = orjson.dumps({"cases": items})
-        assert _decodes(body, BatchRequest)
+        msgspec.json.decode(body, type=struct_for(BatchRequest))  # raises if it declines
         _equal(case_input.batch_from_json(body, LIMIT), _pydantic_batch({"cases": items}))
 
 
@@ -249,6 +321,14 @@ def test_presets_resolve_to_the_domain_parameter_sets() -> None:
         ({"preset": "meehan2020", "rail": {"mass": 50.0}}, "rail.damping"),
         ({"preset": "meehan2020", "rail": {"vertical": {"mass": 50.0}}}, None),
         ({"rail": {"vertical": {"mass": 50.0}}}, "rail.vertical.damping"),
+        # Both forms, even with an empty vertical mode: refused by both decoders alike.
+        (
+            {
+                "preset": "meehan2020",
+                "rail": {"mass": 50.0, "damping": 1.0, "stiffness": 1e6, "vertical": {}},
+            },
+            "rail",
+        ),
     ],
 )
 def test_rail_forms(case: dict[str, Any], field: str | None) -> None:
@@ -263,11 +343,23 @@ def test_rail_forms(case: dict[str, Any], field: str | None) -> None:
         assert field in [e["field"] for e in result.errors or []]
 
 
+@pytest.mark.parametrize("preset", ["meehan2020", "nope", ""])
 @pytest.mark.parametrize("cell", ["nan", "inf", "-inf", "1e400"])
-def test_csv_numbers_that_are_not_finite_are_refused(cell: str) -> None:
-    # Python reads these cells as floats and msgspec takes them; the schema does not, and it
-    # words the problem.
-    body = f"preset,wheel.mass\nmeehan2020,{cell}\n".encode()
+def test_csv_numbers_that_are_not_finite_are_refused(cell: str, preset: str) -> None:
+    # Python reads these cells as floats; the decoders refuse them before any preset is
+    # looked up or any field is found missing, and the schema words the problem.
+    body = f"preset,wheel.mass\n{preset},{cell}\n".encode()
     problem = _outcome(case_input.batch_from_csv, body, LIMIT)
     assert isinstance(problem, ProblemError) and problem.status == 422
     assert [e["field"] for e in problem.errors or []] == ["cases.0.wheel.mass"]
+
+
+def test_stored_cases_of_either_rail_form_run() -> None:
+    # A job stored by the previous release kept a contact-direction rail as it was given; one
+    # stored now keeps vertical and lateral modes. Both rebuild the same batch.
+    flat = {"mass": 56.5, "damping": 2.2e4, "stiffness": 2.7e9}
+    old = copy.deepcopy(PRESETS["meehan2020"])
+    old["rail"] = flat
+    new = case_input.resolved_case(Case.model_validate({"preset": "meehan2020", "rail": flat}))
+    assert new["rail"] == {"vertical": flat, "lateral": flat}
+    _equal(case_input.batch_from_stored(old), case_input.batch_from_stored(new))
