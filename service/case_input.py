@@ -469,6 +469,13 @@ def csv_rows(body: bytes) -> list[dict[str, Any]]:
         raise ProblemError(400, "The CSV body is not UTF-8.") from None
     reader = csv.reader(io.StringIO(text))
     try:
+        return _rows(reader)
+    except csv.Error as exc:  # a cell longer than the csv module's field limit, a stray NUL
+        raise ProblemError(400, f"CSV line {reader.line_num}: {exc}.") from None
+
+
+def _rows(reader: Any) -> list[dict[str, Any]]:
+    try:
         header = [h.strip() for h in next(reader)]
     except StopIteration:
         raise ProblemError(400, "The CSV body has no header row.") from None

@@ -1,4 +1,9 @@
-"""The ``squeal`` command: serve the API, or predict a case from the command line."""
+"""The ``squeal`` command: serve the API, or predict a case from the command line.
+
+Every failure ends with one line on stderr and a non-zero status, never a traceback: 2 for
+bad input (a missing or unreadable file, JSON that does not parse, a case the model refuses),
+1 for a simulation that failed, 3 for a service that cannot be reached or a wait that ran out.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +13,17 @@ import sys
 from typing import Any
 
 from service.settings import get_settings
+
+#: Exit statuses.
+BAD_INPUT, JOB_FAILED, UNREACHABLE = 2, 1, 3
+
+
+class CliError(Exception):
+    """A failure the command reports in one line, with its exit status."""
+
+    def __init__(self, message: str, status: int = BAD_INPUT) -> None:
+        super().__init__(message)
+        self.status = status
 
 
 def _parse_value(text: str) -> Any:
@@ -22,27 +38,38 @@ def apply_overrides(case: dict[str, Any], overrides: list[str]) -> dict[str, Any
     for item in overrides:
         path, sep, raw = item.partition("=")
         if not sep or not path:
-            raise SystemExit(f"squeal: --set wants PATH=VALUE, got {item!r}")
+            raise CliError(f"--set wants PATH=VALUE, got {item!r}")
         node = case
         *heads, leaf = path.split(".")
         for h in heads:
             child = node.setdefault(h, {})
             if not isinstance(child, dict):
-                raise SystemExit(f"squeal: --set {path}: {h} is not an object")
+                raise CliError(f"--set {path}: {h} is not an object")
             node = child
         node[leaf] = _parse_value(raw)
     return case
 
 
 def read_case(args: argparse.Namespace) -> dict[str, Any]:
-    if args.file in (None, "-"):
-        text = "" if (args.file is None and sys.stdin.isatty()) else sys.stdin.read()
-    else:
-        with open(args.file, encoding="utf-8") as fh:
-            text = fh.read()
-    case: dict[str, Any] = json.loads(text) if text.strip() else {}
+    """The case from the file, else stdin (only with ``-``, or when neither a file nor
+    ``--preset`` nor ``--set`` says what the case is), then ``--preset`` and ``--set``."""
+    from_stdin = args.file == "-" or (args.file is None and not args.preset and not args.set)
+    where = "stdin" if from_stdin else args.file
+    try:
+        if from_stdin:
+            text = sys.stdin.read()
+        elif args.file is not None:
+            with open(args.file, encoding="utf-8") as fh:
+                text = fh.read()
+        else:
+            text = ""
+        case = json.loads(text) if text.strip() else {}
+    except OSError as exc:
+        raise CliError(f"cannot read {where}: {exc.strerror or exc}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise CliError(f"{where} is not a JSON case: {exc}") from None
     if not isinstance(case, dict):
-        raise SystemExit("squeal: the case must be a JSON object")
+        raise CliError(f"{where}: the case must be a JSON object")
     if args.preset:
         case["preset"] = args.preset
     return apply_overrides(case, args.set or [])
@@ -58,9 +85,7 @@ def _predict(args: argparse.Namespace) -> int:
     try:
         result = prediction_records(predict(case_input.case_from_json(body)))[0]
     except ProblemError as exc:
-        error = {"status": exc.status, "detail": exc.detail, "errors": exc.errors}
-        print(json.dumps(error, indent=2), file=sys.stderr)
-        return 2
+        raise CliError(exc.detail) from None
     print(json.dumps(json.loads(encode(result)), indent=2))
     return 0
 
@@ -112,31 +137,47 @@ def _simulate(args: argparse.Namespace) -> int:
             simulation[key] = value
     if simulation:
         case["simulation"] = simulation
-    with httpx.Client(base_url=args.url, timeout=30) as client:
-        r = client.post("/simulate", json=case)
-        if r.status_code != 202:
-            print(r.text, file=sys.stderr)
-            return 2
-        job = r.json()
-        if args.no_wait:
-            print(job["id"])
-            return 0
-        deadline = time.monotonic() + args.timeout
-        while job["status"] in ("queued", "running"):
-            if time.monotonic() > deadline:
-                print(f"squeal: job {job['id']} still {job['status']}", file=sys.stderr)
-                return 3
-            time.sleep(float(r.headers.get("retry-after", 1)) / 4)
-            r = client.get(f"/simulate/{job['id']}")
+    try:
+        with httpx.Client(base_url=args.url, timeout=30) as client:
+            r = client.post("/simulate", json=case)
+            if r.status_code != 202:
+                raise CliError(_problem_line(r))
             job = r.json()
-        if not args.history and job.get("result"):
-            job["result"].pop("history", None)
-        print(json.dumps(job, indent=2))
-        return 0 if job["status"] == "succeeded" else 1
+            if args.no_wait:
+                print(job["id"])
+                return 0
+            deadline = time.monotonic() + args.timeout
+            while job["status"] in ("queued", "running"):
+                if time.monotonic() > deadline:
+                    raise CliError(f"job {job['id']} still {job['status']}", UNREACHABLE)
+                time.sleep(float(r.headers.get("retry-after", 1)) / 4)
+                r = client.get(f"/simulate/{job['id']}")
+                if r.status_code != 200:
+                    raise CliError(_problem_line(r), UNREACHABLE)
+                job = r.json()
+    except httpx.HTTPError as exc:
+        raise CliError(f"no answer from {args.url}: {exc}", UNREACHABLE) from None
+    if not args.history and job.get("result"):
+        job["result"].pop("history", None)
+    print(json.dumps(job, indent=2))
+    return 0 if job["status"] == "succeeded" else JOB_FAILED
+
+
+def _problem_line(response: Any) -> str:
+    """One line of a problem answer: its detail, else its status and text."""
+    try:
+        detail = response.json().get("detail")
+    except ValueError:
+        detail = None
+    return f"{response.status_code}: {detail or response.text.strip()[:200]}"
 
 
 def _case_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("file", nargs="?", help="case JSON file ('-' or absent: stdin)")
+    p.add_argument(
+        "file",
+        nargs="?",
+        help="case JSON file; '-' reads stdin, as does no file without --preset or --set",
+    )
     p.add_argument("--preset", help="start from a built-in parameter set")
     p.add_argument(
         "--set",
@@ -174,7 +215,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    code: int = args.func(args)
+    try:
+        code: int = args.func(args)
+    except CliError as exc:
+        print(f"squeal: {exc}", file=sys.stderr)
+        return exc.status
     return code
 
 

@@ -29,14 +29,16 @@ async def read_body(request: Request, limit: int) -> bytes:
     return body
 
 
-def media_type(request: Request) -> str:
-    """JSON or CSV from Content-Type (absent: JSON); 415 for anything else."""
+def media_type(request: Request, csv: bool = False) -> str:
+    """JSON, or CSV where the endpoint takes it (``csv``), from Content-Type (absent: JSON);
+    415 for anything else."""
     raw = request.headers.get("content-type", JSON).split(";")[0].strip().lower()
     if raw in (JSON, "application/problem+json", "") or raw.endswith("+json"):
         return JSON
-    if raw in (CSV, "application/csv"):
+    if csv and raw in (CSV, "application/csv"):
         return CSV
-    raise ProblemError(415, f"Content-Type {raw!r} is not accepted; send {JSON} or {CSV}.")
+    accepted = f"{JSON} or {CSV}" if csv else f"{JSON} (one case; CSV goes to /predict/batch)"
+    raise ProblemError(415, f"Content-Type {raw!r} is not accepted; send {accepted}.")
 
 
 def wants(request: Request, default: str) -> str:

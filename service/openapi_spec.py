@@ -1,4 +1,5 @@
-"""OpenAPI pieces for endpoints that read their body themselves (for speed and CSV)."""
+"""OpenAPI pieces: the bodies of endpoints that read them themselves (for speed and CSV), and
+every error answer declared as the application/problem+json Problem the service sends."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from fastapi.openapi.utils import get_openapi
 from pydantic import BaseModel
 from pydantic.json_schema import models_json_schema
 
-from service.problems import PROBLEM_JSON
+from service.problems import PROBLEM_JSON, status_title
 from service.schemas import BatchRequest, Case, Problem, SimulationRequest
 
 
@@ -25,11 +26,26 @@ def request_body(model: type[BaseModel], csv: bool = False) -> dict[str, Any]:
     return {"requestBody": {"required": True, "content": content}}
 
 
+_PROBLEM = {PROBLEM_JSON: {"schema": {"$ref": "#/components/schemas/Problem"}}}
+
+
 def problem_responses(*codes: int) -> dict[int | str, dict[str, Any]]:
-    return {
-        code: {"model": Problem, "content": {PROBLEM_JSON: {}}, "description": "Problem"}
-        for code in codes
-    }
+    """Error answers of an operation, each an application/problem+json Problem."""
+    return {code: {"description": status_title(code), "content": _PROBLEM} for code in codes}
+
+
+def _problems_everywhere(spec: dict[str, Any]) -> None:
+    """Every 4xx/5xx answer as the Problem the service sends (FastAPI declares the 422 of
+    operations with parameters as its own HTTPValidationError, which is never sent)."""
+    for operations in spec.get("paths", {}).values():
+        for operation in operations.values():
+            for code, response in operation.get("responses", {}).items():
+                if str(code)[0] in "45":
+                    response["content"] = _PROBLEM
+                    response["description"] = status_title(int(code))
+    schemas = spec.get("components", {}).get("schemas", {})
+    for unused in ("HTTPValidationError", "ValidationError"):
+        schemas.pop(unused, None)
 
 
 #: The OpenAPI extras of an operation that reads one case body (/predict, /stability).
@@ -53,8 +69,14 @@ def install(app: FastAPI) -> None:
             tags=app.openapi_tags,
             separate_input_output_schemas=False,
         )
+        _problems_everywhere(spec)
         _, defs = models_json_schema(
-            [(Case, "validation"), (BatchRequest, "validation"), (SimulationRequest, "validation")],
+            [
+                (Case, "validation"),
+                (BatchRequest, "validation"),
+                (SimulationRequest, "validation"),
+                (Problem, "validation"),
+            ],
             ref_template="#/components/schemas/{model}",
         )
         schemas = spec.setdefault("components", {}).setdefault("schemas", {})

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
+from http import HTTPStatus
 from typing import Any
 
 import orjson
@@ -13,16 +14,22 @@ from pydantic import ValidationError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 PROBLEM_JSON = "application/problem+json"
+#: The service's own titles; any other status has its HTTP reason phrase.
 _TITLES = {
     400: "Malformed request",
-    404: "Not found",
-    405: "Method not allowed",
-    406: "Not acceptable",
+    409: "Conflict with the job's state",
     413: "Content too large",
-    415: "Unsupported media type",
     422: "Invalid input",
     500: "Internal error",
 }
+
+
+def status_title(status: int) -> str:
+    """The problem title of a status."""
+    try:
+        return _TITLES.get(status) or HTTPStatus(status).phrase
+    except ValueError:
+        return "Error"
 
 
 class ProblemError(Exception):
@@ -34,12 +41,14 @@ class ProblemError(Exception):
         detail: str,
         errors: Sequence[dict[str, str]] | None = None,
         title: str | None = None,
+        headers: dict[str, str] | None = None,
     ) -> None:
         super().__init__(detail)
         self.status = status
         self.detail = detail
         self.errors = list(errors) if errors else None
-        self.title = title or _TITLES.get(status, "Error")
+        self.title = title or status_title(status)
+        self.headers = headers
 
     def body(self, instance: str | None = None) -> dict[str, Any]:
         """The problem document (RFC 9457 members, and ``errors`` where fields are named)."""
@@ -58,7 +67,10 @@ class ProblemError(Exception):
     def response(self, instance: str | None = None) -> Response:
         """The problem as an application/problem+json response."""
         return Response(
-            orjson.dumps(self.body(instance)), status_code=self.status, media_type=PROBLEM_JSON
+            orjson.dumps(self.body(instance)),
+            status_code=self.status,
+            media_type=PROBLEM_JSON,
+            headers=self.headers,
         )
 
 
@@ -107,7 +119,9 @@ def install(app: FastAPI) -> None:
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException) -> Response:
         detail = exc.detail if isinstance(exc.detail, str) else str(exc.detail)
-        return ProblemError(exc.status_code, detail).response(request.url.path)
+        # Starlette's headers carry what the status needs, such as Allow on a 405.
+        headers = dict(exc.headers) if exc.headers else None
+        return ProblemError(exc.status_code, detail, headers=headers).response(request.url.path)
 
     @app.exception_handler(Exception)
     async def _unexpected(request: Request, exc: Exception) -> Response:

@@ -371,3 +371,49 @@ async def test_extreme_answers_match_the_response_schema(
         assert r.status_code == 200, r.text
         model.model_validate_json(r.content)
         assert "NaN" not in r.text and "Infinity" not in r.text
+
+
+@pytest.mark.parametrize("url", ["/predict", "/stability", "/simulate"])
+async def test_csv_on_a_single_case_endpoint_is_415(client: httpx.AsyncClient, url: str) -> None:
+    r = await client.post(url, content="preset\nmeehan2020\n", headers={"content-type": "text/csv"})
+    assert r.status_code == 415 and r.headers["content-type"] == "application/problem+json"
+    assert "/predict/batch" in r.json()["detail"]
+
+
+async def test_405_says_what_is_allowed(client: httpx.AsyncClient) -> None:
+    for method, url, allowed in (("GET", "/predict", "POST"), ("PUT", "/simulate/x", "GET")):
+        r = await client.request(method, url)
+        assert r.status_code == 405 and r.headers["content-type"] == "application/problem+json"
+        assert allowed in r.headers["allow"]
+        assert r.json()["title"] == "Method Not Allowed"
+
+
+def test_every_status_has_a_title() -> None:
+    from service.problems import ProblemError
+
+    for status in (400, 401, 404, 405, 406, 409, 413, 415, 422, 429, 500, 503):
+        assert ProblemError(status, "x").title not in ("", "Error")
+
+
+async def test_every_error_answer_is_declared_as_a_problem(client: httpx.AsyncClient) -> None:
+    spec = (await client.get("/openapi.json")).json()
+    problem = {"$ref": "#/components/schemas/Problem"}
+    for path, operations in spec["paths"].items():
+        for method, operation in operations.items():
+            for code, response in operation["responses"].items():
+                if code[0] in "45":
+                    assert response["content"] == {
+                        "application/problem+json": {"schema": problem}
+                    }, (path, method, code)
+    assert "HTTPValidationError" not in spec["components"]["schemas"]
+
+
+async def test_edges_that_used_to_fail_with_500(client: httpx.AsyncClient) -> None:
+    # A CSV cell beyond the csv module's field limit is the caller's malformed CSV.
+    body = "preset,wheel.mass\nmeehan2020," + "1" * 200_000 + "\n"
+    r = await client.post("/predict/batch", content=body, headers={"content-type": "text/csv"})
+    assert r.status_code == 400 and "CSV line 2" in r.json()["detail"]
+    # An offset beyond SQLite's integers is a 422 naming the parameter, not an overflow.
+    r = await client.get("/simulate", params={"offset": 9223372036854775808})
+    assert r.status_code == 422 and r.headers["content-type"] == "application/problem+json"
+    assert "offset" in r.json()["detail"]

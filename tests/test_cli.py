@@ -38,3 +38,63 @@ def test_bad_case_exits_2_with_the_problem(
 def test_overrides_parse_json_values() -> None:
     case = apply_overrides({}, ["a.b=1.5", "a.c=leading_inner", 'd="x"'])
     assert case == {"a": {"b": 1.5, "c": "leading_inner"}, "d": "x"}
+
+
+class _Untouchable(io.StringIO):
+    """A stdin that fails the test if it is read (an open pipe would hang there)."""
+
+    def read(self, *args: object) -> str:
+        raise AssertionError("stdin was read")
+
+
+def _one_line(err: str) -> str:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    assert lines[0].startswith("squeal: ")
+    return lines[0]
+
+
+def test_stdin_is_read_only_without_file_preset_or_set(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr("sys.stdin", _Untouchable())
+    assert main(["predict", "--preset", "meehan2020"]) == 0
+    assert main(["predict", "--set", "preset=meehan2020"]) == 0
+    capsys.readouterr()
+    monkeypatch.setattr("sys.stdin", io.StringIO('{"preset": "meehan2020"}'))
+    assert main(["predict"]) == 0
+    assert json.loads(capsys.readouterr().out)["squeal"] is True
+
+
+@pytest.mark.parametrize(
+    ("args", "stdin", "words"),
+    [
+        (["predict", "/no/such/file.json"], "", "cannot read /no/such/file.json"),
+        (["predict", "-"], '{"preset": "meehan2020"', "stdin is not a JSON case"),
+        (["predict", "-"], "[1, 2]", "must be a JSON object"),
+        (["predict", "--preset", "nope"], "", "Unknown preset 'nope'"),
+        (["predict", "--preset", "meehan2020", "--set", "wheel.mass=-1"], "", "wheel.mass"),
+        (["predict", "--preset", "meehan2020", "--set", "nonsense"], "", "PATH=VALUE"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+    args: list[str],
+    stdin: str,
+    words: str,
+) -> None:
+    monkeypatch.setattr("sys.stdin", io.StringIO(stdin))
+    assert main(args) == 2
+    assert words in _one_line(capsys.readouterr().err)
+
+
+def test_no_server_exits_3_with_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    import socket
+
+    with socket.socket() as s:  # a port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    url = f"http://127.0.0.1:{port}"
+    assert main(["simulate", "--preset", "meehan2020", "--url", url]) == 3
+    assert "no answer from" in _one_line(capsys.readouterr().err)

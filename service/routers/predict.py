@@ -63,7 +63,7 @@ async def predict_batch(request: Request) -> Response:
 
     The response format follows Accept, else the request's Content-Type."""
     settings = get_settings()
-    kind = media_type(request)
+    kind = media_type(request, csv=True)
     out = wants(request, kind)
     body = await read_body(request, settings.max_body_bytes)
     return await run_in_threadpool(_predict_batch, body, kind, out, settings.max_batch_cases)

@@ -74,7 +74,9 @@ async def submit(request: Request, response: Response) -> JobModel:
 @router.get("", operation_id="list_simulations", response_model=JobList)
 async def list_jobs(
     limit: int = Query(20, ge=1, le=200, description="Jobs per page."),
-    offset: int = Query(0, ge=0, description="Jobs to skip, newest first."),
+    offset: int = Query(
+        0, ge=0, le=2**31 - 1, description="Jobs to skip, newest first (at most 2^31 − 1)."
+    ),
 ) -> JobList:
     """Recent jobs, newest first, without their results."""
     jobs, total = await run_in_threadpool(job_store().list_jobs, limit, offset)
