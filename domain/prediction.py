@@ -27,6 +27,12 @@ from domain.batch import CaseBatch
 NON_PROPORTIONALITY_LIMIT = 500.0
 #: SPL above which the analytical model loses accuracy (§3.4) [dB].
 HIGH_SPL_LIMIT = 125.0
+#: Plausibility: rolling speeds above this are unusual for curves that squeal [m/s].
+HIGH_SPEED_LIMIT = 60.0
+#: Plausibility: the band of squeal frequencies in which wheel and rail modes usually lie [Hz].
+FREQUENCY_BAND = (200.0, 10_000.0)
+#: Plausibility: a static friction coefficient above this is unusual for steel on steel [-].
+HIGH_FRICTION_LIMIT = 1.0
 
 
 class AmplitudeStatus(IntEnum):
@@ -48,6 +54,10 @@ class ScopeWarning(IntFlag):
     SLIP_REGION = 8  #: ξ_o ≤ ξ_c and the mode still grows
     UNBOUNDED = 16  #: R ≤ −π
     STIFFNESS_COUPLING = 32  #: D < 0: the paper's amplitudes go beyond the creep model here
+    HIGH_SPEED = 64  #: plausibility: V_0 above HIGH_SPEED_LIMIT
+    WHEEL_FREQUENCY = 128  #: plausibility: ω_w/2π outside FREQUENCY_BAND
+    RAIL_FREQUENCY = 256  #: plausibility: ω_r/2π outside FREQUENCY_BAND
+    HIGH_FRICTION = 512  #: plausibility: μ_s above HIGH_FRICTION_LIMIT
 
 
 SCOPE_WARNING_TEXT: dict[ScopeWarning, str] = {
@@ -62,6 +72,15 @@ SCOPE_WARNING_TEXT: dict[ScopeWarning, str] = {
     "amplitude is bounded only by creep nonlinearity beyond it",
     ScopeWarning.STIFFNESS_COUPLING: "stiffness mode coupling (D < 0): check the amplitude with "
     "the time-domain simulation",
+    ScopeWarning.HIGH_SPEED: f"rolling speed above {HIGH_SPEED_LIMIT:g} m/s: legal but unusual "
+    "for a squealing curve; check the unit (m/s, not km/h)",
+    ScopeWarning.WHEEL_FREQUENCY: "the wheel mode (with the contact stiffness) lies outside "
+    f"{FREQUENCY_BAND[0]:g} Hz to {FREQUENCY_BAND[1]:g} Hz, where squealing wheel modes lie: "
+    "check its mass and stiffness",
+    ScopeWarning.RAIL_FREQUENCY: "the rail mode (with the contact stiffness) lies outside "
+    f"{FREQUENCY_BAND[0]:g} Hz to {FREQUENCY_BAND[1]:g} Hz: check its mass and stiffness",
+    ScopeWarning.HIGH_FRICTION: f"static friction above {HIGH_FRICTION_LIMIT:g}: legal but "
+    "unusual for wheel on rail",
 }
 
 
@@ -359,6 +378,10 @@ def _predict(case: CaseBatch) -> SquealPrediction:
         | np.where(status == AmplitudeStatus.SLIP_REGION, W.SLIP_REGION, 0)
         | np.where(status == AmplitudeStatus.UNBOUNDED, W.UNBOUNDED, 0)
         | np.where(modes.regime == coupling.Regime.STIFFNESS_COUPLING, W.STIFFNESS_COUPLING, 0)
+        | np.where(c.rolling_speed > HIGH_SPEED_LIMIT, W.HIGH_SPEED, 0)
+        | np.where(_outside_band(modes.wheel_frequency_squared), W.WHEEL_FREQUENCY, 0)
+        | np.where(_outside_band(modes.rail_frequency_squared), W.RAIL_FREQUENCY, 0)
+        | np.where(c.static_friction > HIGH_FRICTION_LIMIT, W.HIGH_FRICTION, 0)
     ).astype(np.int16)
     within = np.isfinite(A) & ~(limit < A)
     return SquealPrediction(
@@ -379,6 +402,12 @@ def _predict(case: CaseBatch) -> SquealPrediction:
         reverse_sliding_limit=limit,
         linearisation=lin,
     )
+
+
+def _outside_band(frequency_squared: Array) -> NDArray[np.bool_]:
+    low, high = (2 * np.pi * np.array(FREQUENCY_BAND)) ** 2
+    result: NDArray[np.bool_] = (frequency_squared < low) | (frequency_squared > high)
+    return result
 
 
 def scope_warning_texts(flags: int) -> list[str]:

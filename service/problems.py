@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from http import HTTPStatus
 from typing import Any
@@ -82,17 +83,42 @@ def field_path(loc: Iterable[Any], prefix: Sequence[Any] = ()) -> str:
     return ".".join(parts) or "(body)"
 
 
+_RANGE_ERRORS = frozenset(
+    {"greater_than", "greater_than_equal", "less_than", "less_than_equal", "finite_number"}
+)
+
+
+def _message(field: str, error: Any) -> str:
+    """pydantic's message, or for a number out of range one that states the unit and the
+    allowed interval (and, for an angle, the degrees a radian value was likely meant as)."""
+    from service.schemas import QUANTITIES
+
+    key = field.split(".", 2)[2] if field.startswith("cases.") and field.count(".") >= 2 else field
+    quantity = QUANTITIES.get(key)
+    value = error.get("input")
+    if quantity is None or error.get("type") not in _RANGE_ERRORS:
+        return str(error.get("msg", ""))
+    unit, allowed = quantity
+    shown = "" if unit == "-" else f" {unit}"
+    try:
+        number = float(value)
+    except (TypeError, ValueError, OverflowError):  # not a number, or an int beyond floats
+        return f"{error.get('msg', '')}; allowed {allowed}{shown}"
+    if isinstance(value, bool):
+        return f"{error.get('msg', '')}; allowed {allowed}{shown}"
+    if unit == "rad" and math.isfinite(number):
+        degrees = math.degrees(number)
+        return f"angles are in radians: {number:g} rad is {degrees:.1f}°, outside {allowed} rad"
+    return f"{number:g}{shown} is outside the allowed {allowed}{shown}"
+
+
 def from_validation_errors(errors: Sequence[Any], prefix: Sequence[Any] = ()) -> ProblemError:
-    """Map pydantic errors to a problem: 400 for malformed JSON, 413 for a batch over its
-    limit, 422 otherwise, each offending field named by its dotted path."""
-    items = [
-        {
-            "field": field_path(e.get("loc", ()), prefix),
-            "message": e.get("msg", ""),
-            "type": e.get("type", ""),
-        }
-        for e in errors
-    ]
+    """Map pydantic errors to a problem: 400 for malformed JSON, 422 otherwise, each offending
+    field named by its dotted path, a number out of range with its unit and allowed range."""
+    items = []
+    for e in errors:
+        field = field_path(e.get("loc", ()), prefix)
+        items.append({"field": field, "message": _message(field, e), "type": e.get("type", "")})
     kinds = {i["type"] for i in items}
     if "json_invalid" in kinds or "json_type" in kinds:
         msg = next(i["message"] for i in items if i["type"] in ("json_invalid", "json_type"))

@@ -19,6 +19,8 @@ from domain.prediction import AmplitudeStatus, ScopeWarning
 from service.jobs.status import JobStatus
 
 _PI_2 = math.pi / 2
+#: Largest angle of attack a case may give [rad] (about 5.7°; curving gives a few mrad).
+MAX_ANGLE_OF_ATTACK = 0.1
 
 
 def labels(codes: type[IntEnum] | type[IntFlag]) -> dict[int, str]:
@@ -51,13 +53,40 @@ else:
     PositionLabel = Literal[tuple(POSITION_LABELS.values())]
 
 
-def _angle(description: str, note: str = "") -> Any:
-    """An angle field [rad] in [0, π/2]: the description says which angle, the note more."""
-    return _num(f"{description} [rad], in [0, π/2].{note}", ge=0, le=_PI_2)
+def interval(gt: float | None, ge: float | None, le: float | None, lt: float | None) -> str:
+    """The allowed range in interval notation: ``(0, 1e+04]``."""
+    low = f"({gt:g}" if gt is not None else f"[{ge:g}" if ge is not None else "(-inf"
+    high = f"{le:g}]" if le is not None else f"{lt:g})" if lt is not None else "inf)"
+    return f"{low}, {high}"
 
 
-def _num(description: str, **constraints: Any) -> Any:
-    return Field(default=None, description=description, allow_inf_nan=False, **constraints)
+def _quantity(
+    description: str,
+    unit: str,
+    gt: float | None = None,
+    ge: float | None = None,
+    le: float | None = None,
+    lt: float | None = None,
+    note: str = "",
+    default: Any = None,
+) -> Any:
+    """A physical number: finite, in ``unit`` (SI), within physically wide bounds that the
+    description states (and the error messages repeat, see :data:`QUANTITIES`)."""
+    return Field(
+        default=default,
+        description=f"{description} [{unit}], in {interval(gt, ge, le, lt)} {unit}.{note}",
+        allow_inf_nan=False,
+        gt=gt,
+        ge=ge,
+        le=le,
+        lt=lt,
+        json_schema_extra={"unit": unit},
+    )
+
+
+def _angle(description: str, note: str = "", le: float = _PI_2) -> Any:
+    """An angle [rad] in [0, le]: the description says which angle, the note more."""
+    return _quantity(description, "rad", ge=0, le=le, note=note)
 
 
 class _Input(BaseModel):
@@ -68,9 +97,9 @@ class _Input(BaseModel):
 class Wheel(_Input):
     """The squealing wheel mode (modal parameters of the axial mode)."""
 
-    mass: float | None = _num("Wheel modal mass m_w [kg].", gt=0)
-    damping: float | None = _num("Wheel modal damping c_w [N·s/m].", ge=0)
-    stiffness: float | None = _num("Wheel modal stiffness k_w [N/m].", gt=0)
+    mass: float | None = _quantity("Wheel modal mass m_w", "kg", ge=0.1, le=1e4)
+    damping: float | None = _quantity("Wheel modal damping c_w", "N·s/m", ge=0, le=1e6)
+    stiffness: float | None = _quantity("Wheel modal stiffness k_w", "N/m", ge=1e3, le=1e12)
     position: PositionLabel | None = Field(
         default=None,
         description="Wheel in the curve: leading_outer (sliding direction d_w = -1) or "
@@ -85,18 +114,24 @@ class Wheel(_Input):
 class RailMode(_Input):
     """Rail modal parameters in one direction."""
 
-    mass: float | None = _num("Rail modal mass [kg].", gt=0)
-    damping: float | None = _num("Rail modal damping [N·s/m].", ge=0)
-    stiffness: float | None = _num("Rail modal stiffness [N/m].", ge=0)
+    mass: float | None = _quantity("Rail modal mass", "kg", ge=0.1, le=1e5)
+    damping: float | None = _quantity("Rail modal damping", "N·s/m", ge=0, le=1e7)
+    stiffness: float | None = _quantity("Rail modal stiffness", "N/m", ge=0, le=1e12)
 
 
 class Rail(_Input):
     """The rail mode: either directly in the contact direction (mass, damping, stiffness) or
     as vertical and lateral modes, rotated to the contact angle by (A.1)."""
 
-    mass: float | None = _num("Rail modal mass in the contact direction m_r [kg].", gt=0)
-    damping: float | None = _num("Rail modal damping in the contact direction c_r [N·s/m].", ge=0)
-    stiffness: float | None = _num("Rail modal stiffness in the contact direction k_r [N/m].", ge=0)
+    mass: float | None = _quantity(
+        "Rail modal mass in the contact direction m_r", "kg", ge=0.1, le=1e5
+    )
+    damping: float | None = _quantity(
+        "Rail modal damping in the contact direction c_r", "N·s/m", ge=0, le=1e7
+    )
+    stiffness: float | None = _quantity(
+        "Rail modal stiffness in the contact direction k_r", "N/m", ge=0, le=1e12
+    )
     vertical: RailMode | None = Field(default=None, description="Vertical rail mode.")
     lateral: RailMode | None = Field(default=None, description="Lateral rail mode.")
 
@@ -113,8 +148,8 @@ class Rail(_Input):
 class Contact(_Input):
     """Wheel–rail contact."""
 
-    stiffness: float | None = _num("Hertzian contact stiffness k_H [N/m].", gt=0)
-    normal_load: float | None = _num("Nominal normal load N [N].", gt=0)
+    stiffness: float | None = _quantity("Hertzian contact stiffness k_H", "N/m", ge=1e5, le=1e11)
+    normal_load: float | None = _quantity("Nominal normal load N", "N", ge=1, le=1e6)
     angle: float | None = _angle(
         "Contact angle θ_c between the lateral direction and the contact plane"
     )
@@ -123,30 +158,46 @@ class Contact(_Input):
 class Creep(_Input):
     """de Beer creep curve (5) and, optionally, the bilinear slopes (15)."""
 
-    static_friction: float | None = _num("Static friction coefficient constant μ_s [-].", gt=0)
-    critical_creep: float | None = _num("Critical creep ξ_c [-].", gt=0)
-    contact_parameter: float | None = _num("Contact parameter k_z3 of the de Beer curve [N].", gt=0)
-    slip_slope: float | None = _num(
-        "Bilinear slip-region slope k_z1 [-]. Absent: tuned to the de Beer curve by (35).", gt=0
+    static_friction: float | None = _quantity(
+        "Static friction coefficient constant μ_s", "-", gt=0, le=2
     )
-    sliding_slope: float | None = _num(
-        "Bilinear full-sliding slope k_z2 [-] (negative for falling friction). Absent: tuned "
-        "by (35)."
+    critical_creep: float | None = _quantity("Critical creep ξ_c", "-", ge=1e-5, le=0.1)
+    contact_parameter: float | None = _quantity(
+        "Contact parameter k_z3 of the de Beer curve", "N", ge=1, le=1e9
+    )
+    slip_slope: float | None = _quantity(
+        "Bilinear slip-region slope k_z1",
+        "-",
+        gt=0,
+        le=5,
+        note=" Absent: tuned to the de Beer curve by (35).",
+    )
+    sliding_slope: float | None = _quantity(
+        "Bilinear full-sliding slope k_z2 (negative for falling friction)",
+        "-",
+        ge=-5,
+        le=5,
+        note=" Absent: tuned by (35).",
     )
 
 
 class Operation(_Input):
     """Curving condition."""
 
-    angle_of_attack: float | None = _angle("Angle of attack θ_A")
-    rolling_speed: float | None = _num("Rolling speed V_0 [m/s].", gt=0)
+    angle_of_attack: float | None = _angle(
+        "Angle of attack θ_A",
+        f" A wheelset in a curve stays below {MAX_ANGLE_OF_ATTACK:g} rad "
+        f"({math.degrees(MAX_ANGLE_OF_ATTACK):.1f}°).",
+        le=MAX_ANGLE_OF_ATTACK,
+    )
+    rolling_speed: float | None = _quantity("Rolling speed V_0", "m/s", ge=0.1, le=150)
 
 
 class Acoustics(_Input):
     """Sound radiation."""
 
-    spl_offset: float | None = _num(
-        "Sound radiation and transmission constant SPL_const of (9) [dB]."
+    spl_offset: float | None = _quantity(
+        "Sound radiation and transmission constant SPL_const of (9)", "dB", ge=0, le=250
     )
 
 
@@ -173,18 +224,17 @@ class BatchRequest(_Input):
 class SimulationSettings(_Input):
     """Time-domain run settings."""
 
-    duration: float = Field(
-        default=3.0, gt=0, le=60, allow_inf_nan=False, description="Physical time [s]."
+    duration: float = _quantity("Physical time", "s", gt=0, le=60, default=3.0)
+    initial_velocity: float = _quantity(
+        "Initial wheel velocity ẏ_w(0)", "m/s", ge=-10, le=10, default=0.02
     )
-    initial_velocity: float = Field(
-        default=0.02, allow_inf_nan=False, description="Initial wheel velocity ẏ_w(0) [m/s]."
-    )
-    sample_rate: float | None = Field(
-        default=None,
+    sample_rate: float | None = _quantity(
+        "Output sample rate",
+        "Hz",
         gt=0,
-        allow_inf_nan=False,
-        description="Output sample rate [Hz]; absent: 20 √(k_w/m_w)/2π. At least 8 √(k_w/m_w)/2π "
-        "and at most 2,000,000 samples in all.",
+        le=1e8,
+        note=" Absent: 20 √(k_w/m_w)/2π. At least 8 √(k_w/m_w)/2π and at most 2,000,000 "
+        "samples in all.",
     )
     max_points: int = Field(
         default=4000,
@@ -418,3 +468,33 @@ class JobList(_Output):
     total: int
     limit: int
     offset: int
+
+
+# ---------------------------------------------------------------- quantities
+
+
+def _quantities(model: type[BaseModel], prefix: str = "") -> dict[str, tuple[str, str]]:
+    """(unit, allowed interval) of every physical number of a body, by dotted path."""
+    found: dict[str, tuple[str, str]] = {}
+    for name, info in model.model_fields.items():
+        path = f"{prefix}{name}"
+        for sub in (info.annotation, *getattr(info.annotation, "__args__", ())):
+            if isinstance(sub, type) and issubclass(sub, BaseModel):
+                found.update(_quantities(sub, f"{path}."))
+        extra = info.json_schema_extra
+        if isinstance(extra, dict) and "unit" in extra:
+            bounds = {
+                k: getattr(m, k)
+                for m in info.metadata
+                for k in ("gt", "ge", "le", "lt")
+                if hasattr(m, k)
+            }
+            found[path] = (
+                str(extra["unit"]),
+                interval(bounds.get("gt"), bounds.get("ge"), bounds.get("le"), bounds.get("lt")),
+            )
+    return found
+
+
+#: Unit and allowed interval of every physical number of a case or a simulation request.
+QUANTITIES: dict[str, tuple[str, str]] = _quantities(SimulationRequest)

@@ -417,3 +417,58 @@ async def test_edges_that_used_to_fail_with_500(client: httpx.AsyncClient) -> No
     r = await client.get("/simulate", params={"offset": 9223372036854775808})
     assert r.status_code == 422 and r.headers["content-type"] == "application/problem+json"
     assert "offset" in r.json()["detail"]
+
+
+@pytest.mark.parametrize(
+    ("url", "case", "field", "words"),
+    [
+        ("/stability", {"wheel": {"mass": 1e-300}}, "wheel.mass", "kg"),
+        ("/predict", {"wheel": {"stiffness": 1e200}}, "wheel.stiffness", "N/m"),
+        ("/predict", {"contact": {"stiffness": 1e300, "angle": 0.16}}, "contact.stiffness", "N/m"),
+        ("/predict", {"wheel": {"mass": 1e-20}}, "wheel.mass", "[0.1, 10000] kg"),
+        ("/predict", {"wheel": {"mass": 1e308}}, "wheel.mass", "kg"),
+        ("/predict", {"operation": {"angle_of_attack": 0.9}}, "operation.angle_of_attack", "51.6°"),
+        ("/simulate", {"creep": {"static_friction": 1e16}}, "creep.static_friction", "(0, 2]"),
+        ("/simulate", {"wheel": {"stiffness": 5e-324}}, "wheel.stiffness", "N/m"),
+        (
+            "/simulate",
+            {"simulation": {"initial_velocity": -1e308}},
+            "simulation.initial_velocity",
+            "m/s",
+        ),
+        (
+            "/simulate",
+            {"simulation": {"initial_velocity": 1e300}},
+            "simulation.initial_velocity",
+            "[-10, 10] m/s",
+        ),
+    ],
+)
+async def test_out_of_range_numbers_are_422_with_unit_and_range(
+    client: httpx.AsyncClient, url: str, case: dict[str, Any], field: str, words: str
+) -> None:
+    # Each of these used to answer a 500, a "no squeal" that was never computed, or a job
+    # that ran forever or failed in the worker; the bounds are physically wide.
+    r = await post(client, url, {"preset": "meehan2020", **case})
+    assert r.status_code == 422, r.text
+    problem = r.json()
+    assert problem["errors"][0]["field"] == field
+    assert problem["detail"].startswith(f"{field}: ") and words in problem["detail"]
+
+
+@pytest.mark.parametrize(
+    ("case", "code"),
+    [
+        ({"operation": {"rolling_speed": 70.0}}, "high_speed"),
+        ({"creep": {"static_friction": 1.5}}, "high_friction"),
+        ({"wheel": {"stiffness": 1e6}}, "wheel_frequency"),  # 18 Hz
+        ({"rail": {"mass": 50.0, "damping": 2e4, "stiffness": 1e12}}, "rail_frequency"),
+    ],
+)
+async def test_legal_but_unusual_values_are_flagged(
+    client: httpx.AsyncClient, case: dict[str, Any], code: str
+) -> None:
+    body = (await post(client, "/predict", {"preset": "meehan2020", **case})).json()
+    assert code in {w["code"] for w in body["scope"]["warnings"]}
+    plain = (await post(client, "/predict", {"preset": "meehan2020"})).json()
+    assert plain["scope"]["warnings"] == []
