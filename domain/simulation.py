@@ -55,8 +55,12 @@ _EPS = float(np.finfo(float).eps)
 _MIN_FACTOR = 0.2
 _MAX_FACTOR = 10.0
 
-# Kernel status codes: OK means the chunk reached its stop time.
-OK, STEP_TOO_SMALL, NON_FINITE = 0, 1, 2
+# Kernel status codes: OK means the chunk reached its stop time; PAUSED that the call made
+# its most attempts and returns, so that the caller can check for a stop and the budgets.
+OK, STEP_TOO_SMALL, NON_FINITE, PAUSED, STEP_BUDGET, TIME_BUDGET = 0, 1, 2, 3, 4, 5
+#: Most step attempts of one kernel call: about 0.05 s of wall time on the reference machine,
+#: so that a stop request is seen within a fraction of a second whatever the case.
+ATTEMPTS_PER_CALL = 50_000
 
 
 class State(IntEnum):
@@ -122,8 +126,10 @@ def _advance(
     rtol: float,
     atol: float,
     samples: NDArray[np.float64],
+    max_attempts: int,
 ) -> int:
-    """Advance one run to ``t_stop``, writing every sample time passed into ``samples``.
+    """Advance one run to ``t_stop``, writing every sample time passed into ``samples``;
+    after ``max_attempts`` step attempts return PAUSED (call again to go on).
 
     Hairer's DOP853 step-size control (as SciPy's ``DOP853``) around the unrolled step of
     :mod:`domain._dop853_kernel`; samples come from the 7th-order dense output.
@@ -143,7 +149,11 @@ def _advance(
     yv = np.empty(4)
     status = OK
     error_before = state[State.LAST_ERROR]
+    attempts_before = steps + rejected
     while t < t_stop:
+        if steps + rejected - attempts_before >= max_attempts:
+            status = PAUSED
+            break
         min_step = 20.0 * _EPS * max(abs(t), 1e-300)  # ten ulp of t (SciPy's bound), cheaply
         if h_abs < min_step:
             h_abs = min_step
@@ -223,10 +233,13 @@ def _advance_batch(
     atol: float,
     samples: NDArray[np.float64],
     status: NDArray[np.int64],
+    max_attempts: int,
 ) -> None:
     for i in numba.prange(states.shape[0]):
         if status[i] == OK:
-            status[i] = _advance(states[i], t_stop, sample_dt[i], params[i], rtol, atol, samples[i])
+            status[i] = _advance(
+                states[i], t_stop, sample_dt[i], params[i], rtol, atol, samples[i], max_attempts
+            )
 
 
 def check_case(batch: CaseBatch) -> None:
@@ -326,6 +339,30 @@ def default_sample_rate(batch: CaseBatch) -> Array:
     return result
 
 
+#: Step attempts per period of the fastest uncoupled mode, for the budget estimate: the
+#: measured most is 51 (the §3.2 stiffness case, which loses contact), Table 1 takes 9.
+ATTEMPTS_PER_PERIOD = 100
+
+
+def estimated_attempts(batch: CaseBatch, duration: float) -> Array:
+    """A generous estimate of the step attempts a run of ``duration`` [s] takes.
+
+    The step size is set by the fastest mode: :data:`ATTEMPTS_PER_PERIOD` attempts per
+    period of the faster of √((k_w + k_H)/m_w) and √((k_r + k_H)/m_r).
+
+    Examples
+    --------
+    >>> from domain.parameters import MEEHAN2020
+    >>> print(f"{estimated_attempts(CaseBatch.from_case(MEEHAN2020), 60.0)[0]:.3g}")
+    7.83e+06
+    """
+    wheel = (batch.wheel_stiffness + batch.contact_stiffness) / batch.wheel_mass
+    rail = (batch.rail_stiffness + batch.contact_stiffness) / batch.rail_mass
+    fastest = np.sqrt(np.maximum(wheel, rail)) / (2 * np.pi)
+    result: Array = ATTEMPTS_PER_PERIOD * duration * fastest.ravel()
+    return result
+
+
 def run_sample_rate(
     batch: CaseBatch, duration: float, sample_rate: float | Array | None = None
 ) -> Array:
@@ -408,7 +445,8 @@ class SimulationResult:
     steps, rejected_steps : int
         Accepted and rejected integrator steps.
     status : str
-        ``"ok"``, ``"step_too_small"`` or ``"non_finite"`` (the run diverged).
+        ``"ok"``, ``"step_too_small"``, ``"non_finite"`` (the run diverged), ``"step_budget"``
+        or ``"time_budget"`` (the run spent its budget before the end).
     wall_time : float
         Wall time of the integration [s]; for a run of :func:`simulate_batch`, of the whole
         batch, whose runs share the cores.
@@ -438,7 +476,13 @@ class SimulationResult:
         return result
 
 
-_STATUS = {OK: "ok", STEP_TOO_SMALL: "step_too_small", NON_FINITE: "non_finite"}
+_STATUS = {
+    OK: "ok",
+    STEP_TOO_SMALL: "step_too_small",
+    NON_FINITE: "non_finite",
+    STEP_BUDGET: "step_budget",
+    TIME_BUDGET: "time_budget",
+}
 
 
 def simulate(
@@ -451,6 +495,8 @@ def simulate(
     chunk: float = DEFAULT_CHUNK,
     progress: Callable[[float], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
+    max_steps: int | None = None,
+    max_wall_time: float | None = None,
 ) -> SimulationResult | None:
     r"""Integrate equations (1)–(6) for one case.
 
@@ -471,7 +517,13 @@ def simulate(
     progress : callable, optional
         Called with the completed fraction after each chunk.
     should_stop : callable, optional
-        Polled after each chunk; True stops the run and returns None.
+        Polled after each chunk, and within a chunk after every :data:`ATTEMPTS_PER_CALL`
+        step attempts; True stops the run and returns None.
+    max_steps : int, optional
+        Step attempts (accepted and rejected) the run may take; past them it ends with status
+        ``"step_budget"``.
+    max_wall_time : float, optional
+        Wall time the run may take [s]; past it it ends with status ``"time_budget"``.
 
     Returns
     -------
@@ -506,7 +558,17 @@ def simulate(
     if case.wheel_mass.size != 1:
         raise ValueError("simulate takes one case; use simulate_batch for many")
     results = simulate_batch(
-        case, duration, initial_velocity, sample_rate, rtol, atol, chunk, progress, should_stop
+        case,
+        duration,
+        initial_velocity,
+        sample_rate,
+        rtol,
+        atol,
+        chunk,
+        progress,
+        should_stop,
+        max_steps,
+        max_wall_time,
     )
     return None if results is None else results[0]
 
@@ -521,6 +583,8 @@ def simulate_batch(
     chunk: float = DEFAULT_CHUNK,
     progress: Callable[[float], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
+    max_steps: int | None = None,
+    max_wall_time: float | None = None,
 ) -> list[SimulationResult] | None:
     """Integrate every case of a batch, the cases in parallel over the cores.
 
@@ -558,15 +622,35 @@ def simulate_batch(
     t = 0.0
     while t < duration:
         t = min(duration, t + chunk)
-        if n == 1:  # one run: no thread-pool dispatch per chunk
-            if status[0] == OK:
-                status[0] = _advance(states[0], t, sample_dt[0], params[0], rtol, atol, samples[0])
-        else:
-            _advance_batch(states, t, sample_dt, params, rtol, atol, samples, status)
+        while True:  # kernel calls of bounded length until every run reaches t or ends
+            if n == 1:  # one run: no thread-pool dispatch per call
+                if status[0] == OK:
+                    status[0] = _advance(
+                        states[0],
+                        t,
+                        sample_dt[0],
+                        params[0],
+                        rtol,
+                        atol,
+                        samples[0],
+                        ATTEMPTS_PER_CALL,
+                    )
+            else:
+                _advance_batch(
+                    states, t, sample_dt, params, rtol, atol, samples, status, ATTEMPTS_PER_CALL
+                )
+            paused = status == PAUSED
+            if not paused.any():
+                break
+            status[paused] = OK
+            if should_stop is not None and should_stop():
+                return None
+            _check_budgets(states, status, max_steps, max_wall_time, start)
         if progress is not None:
             progress(t / duration)
         if should_stop is not None and should_stop():
             return None
+        _check_budgets(states, status, max_steps, max_wall_time, start)
         if np.all(status != OK):
             break
     elapsed = time.perf_counter() - start
@@ -588,6 +672,22 @@ def simulate_batch(
         )
         for i in range(n)
     ]
+
+
+def _check_budgets(
+    states: Array,
+    status: NDArray[np.int64],
+    max_steps: int | None,
+    max_wall_time: float | None,
+    start: float,
+) -> None:
+    """End the runs still going that have spent their step or wall-clock budget."""
+    going = status == OK
+    if max_steps is not None:
+        attempts = states[:, State.STEPS] + states[:, State.REJECTED]
+        status[going & (attempts > max_steps)] = STEP_BUDGET
+    if max_wall_time is not None and time.perf_counter() - start > max_wall_time:
+        status[status == OK] = TIME_BUDGET
 
 
 def simulate_reference(
@@ -804,6 +904,7 @@ __all__ = [
     "State",
     "check_case",
     "default_sample_rate",
+    "estimated_attempts",
     "kernel_parameters",
     "measure_history",
     "run_sample_rate",

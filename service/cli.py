@@ -2,7 +2,8 @@
 
 Every failure ends with one line on stderr and a non-zero status, never a traceback: 2 for
 bad input (a missing or unreadable file, JSON that does not parse, a case the model refuses),
-1 for a simulation that failed, 3 for a service that cannot be reached or a wait that ran out.
+1 for a simulation that failed, 3 for a service that cannot be reached or a wait that ran out,
+4 for a server that cannot start (its data directory is served already, or its port taken).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from typing import Any
 from service.settings import get_settings
 
 #: Exit statuses.
-BAD_INPUT, JOB_FAILED, UNREACHABLE = 2, 1, 3
+BAD_INPUT, JOB_FAILED, UNREACHABLE, SERVE_REFUSED = 2, 1, 3, 4
 
 
 class CliError(Exception):
@@ -91,7 +92,12 @@ def _predict(args: argparse.Namespace) -> int:
 
 
 def _serve(args: argparse.Namespace) -> int:
-    """The API and the simulation workers: one command, nothing else to start."""
+    """The API and the simulation workers: one command, nothing else to start.
+
+    In this order, so that a start that cannot be this data directory's only server touches
+    nothing: the data directory's lock, the listening socket, then the recovery of
+    interrupted jobs, the workers and the API.
+    """
     import multiprocessing
 
     import uvicorn
@@ -101,6 +107,10 @@ def _serve(args: argparse.Namespace) -> int:
 
     settings = get_settings()
     workers = args.workers or settings.workers
+    lock = _own_data_directory(settings.data_dir)
+    host = args.host or settings.host
+    port = args.port if args.port is not None else settings.port
+    sock = _listen(host, port)
     requeued = recover()
     if requeued:
         print(f"squeal: {requeued} queued or interrupted job(s) queued again", file=sys.stderr)
@@ -109,18 +119,60 @@ def _serve(args: argparse.Namespace) -> int:
     )
     consumer.start()
     try:
-        uvicorn.run(
-            "service.main:app",
-            host=args.host or settings.host,
-            port=args.port if args.port is not None else settings.port,
-            log_level=args.log_level,
-        )
+        config = uvicorn.Config("service.main:app", log_level=args.log_level)
+        uvicorn.Server(config).run(sockets=[sock])
     finally:
         consumer.terminate()
         consumer.join(10)
         if consumer.is_alive():
             consumer.kill()
+        lock.close()
     return 0
+
+
+def _own_data_directory(data_dir: Any) -> Any:
+    """An exclusive lock on the data directory for this process's lifetime (the workers it
+    forks share it); CliError if another server holds it."""
+    import fcntl
+    import os
+    from pathlib import Path
+
+    path = Path(data_dir)
+    path.mkdir(parents=True, exist_ok=True)
+    handle = open(path / "squeal.lock", "a+")  # noqa: SIM115  # held until the server ends
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        handle.seek(0)
+        holder = handle.read().strip() or "another process"
+        handle.close()
+        raise CliError(
+            f"the data directory {path} is already served (by pid {holder}); give each server "
+            "its own SQUEAL_DATA_DIR",
+            SERVE_REFUSED,
+        ) from None
+    handle.seek(0)
+    handle.truncate()
+    handle.write(str(os.getpid()))
+    handle.flush()
+    return handle
+
+
+def _listen(host: str, port: int) -> Any:
+    """The API's listening socket, bound before anything else starts."""
+    import socket
+
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind((host, port))
+    except OSError as exc:
+        sock.close()
+        raise CliError(f"cannot listen on {host}:{port}: {exc.strerror}", SERVE_REFUSED) from None
+    sock.listen(2048)
+    sock.set_inheritable(True)
+    return sock
 
 
 def _simulate(args: argparse.Namespace) -> int:

@@ -441,6 +441,11 @@ class JobProblem(_Output):
     title: str
     status: int
     detail: str
+    code: str | None = Field(
+        default=None,
+        description="Why the job failed: step_budget, time_budget, step_too_small, non_finite "
+        "(the case could not be completed) or internal.",
+    )
 
 
 class Job(_Output):

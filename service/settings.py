@@ -25,6 +25,15 @@ class Settings(BaseSettings):
         description="Huey storage: absent for the embedded SQLite queue in data_dir, or a "
         "redis:// URL.",
     )
+    max_job_steps: int = Field(
+        default=50_000_000,
+        ge=1000,
+        description="Step attempts one simulation job may take (about 50–100 s of a core); a "
+        "request whose estimate exceeds it is refused at submission.",
+    )
+    max_job_seconds: float = Field(
+        default=600.0, gt=0, description="Wall time one simulation job may take [s]."
+    )
     workers: int = Field(
         default_factory=lambda: os.cpu_count() or 1, ge=1, description="Simulation workers."
     )

@@ -8,10 +8,16 @@ from typing import Any
 from pydantic import ValidationError
 
 from domain.batch import CASE_LAYOUT, CaseBatch
-from domain.simulation import SimulationInputError, check_case, run_sample_rate
+from domain.simulation import (
+    SimulationInputError,
+    check_case,
+    estimated_attempts,
+    run_sample_rate,
+)
 from service import case_input
 from service.problems import ProblemError, from_validation_errors
 from service.schemas import Case, SimulationRequest, SimulationSettings
+from service.settings import get_settings
 
 
 def _problem(error: SimulationInputError) -> ProblemError:
@@ -43,6 +49,20 @@ def prepare(body: bytes) -> dict[str, Any]:
         rate = float(run_sample_rate(batch, settings.duration, settings.sample_rate)[0])
     except SimulationInputError as exc:
         raise _problem(exc) from None
+    budget = get_settings().max_job_steps
+    attempts = float(estimated_attempts(batch, settings.duration)[0])
+    if attempts > budget:
+        # The fastest mode sets the step: a run longer than the budget allows is refused now,
+        # rather than failing in the worker.
+        longest = settings.duration * budget / attempts
+        raise _problem(
+            SimulationInputError(
+                "duration",
+                f"{settings.duration:g} s of this case needs about {attempts:.3g} integration "
+                f"steps (its fastest mode sets the step), above the budget of {budget:,}: at "
+                f"most {longest:.3g} s",
+            )
+        )
     return {"case": resolved, "simulation": {**settings.model_dump(), "sample_rate": rate}}
 
 

@@ -249,3 +249,45 @@ def test_cli_simulate(
     job_id = capsys.readouterr().out.strip()
     with server.client() as c:
         assert wait(c, job_id, ("succeeded",))["id"] == job_id
+
+
+def _serve_once(data_dir: Path, port: int) -> subprocess.CompletedProcess[bytes]:
+    env = {**os.environ, "SQUEAL_DATA_DIR": str(data_dir), "SQUEAL_WORKERS": "1"}
+    return subprocess.run(
+        [sys.executable, "-m", "service.cli", "serve", "--port", str(port)],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        timeout=60,
+    )
+
+
+def test_a_second_server_on_a_served_data_directory_refuses_and_touches_nothing(
+    server: Server,
+) -> None:
+    with server.client() as c:
+        job = submit(c, LONG)
+        running = wait(c, job["id"], ("running",))
+        second = _serve_once(server.data_dir, Server(server.data_dir).port)
+        assert second.returncode == 4
+        assert b"already served" in second.stderr and b"Traceback" not in second.stderr
+        # The first server's running job was not queued again by the second's recovery.
+        now = c.get(f"/simulate/{job['id']}").json()
+        assert now["status"] == "running" and now["started_at"] == running["started_at"]
+        c.delete(f"/simulate/{job['id']}")
+        wait(c, job["id"], ("cancelled",), deadline=5)
+
+
+def test_a_start_that_cannot_listen_runs_no_recovery(tmp_path: Path) -> None:
+    from service.jobs.store import SqliteJobStore
+
+    store = SqliteJobStore(tmp_path / "squeal.db")
+    job = store.create({"case": {}, "simulation": {}})
+    assert store.claim(job.id) is not None  # as if its server had been killed mid-run
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        result = _serve_once(tmp_path, busy.getsockname()[1])
+    assert result.returncode == 4 and b"cannot listen" in result.stderr
+    after = store.get(job.id)
+    assert after is not None and after.status == "running"  # recovery did not run

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from typing import Any
 
 import httpx
 import pytest
@@ -57,3 +58,60 @@ async def test_nan_and_malformed(client: httpx.AsyncClient) -> None:
     assert r.status_code == 422
     r = await client.post("/simulate", content="{", headers={"content-type": "application/json"})
     assert r.status_code == 400
+
+
+async def test_a_run_beyond_the_step_budget_is_refused_before_any_job(
+    client: httpx.AsyncClient, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from service.settings import get_settings
+
+    before = job_store().list_jobs(1, 0)[1]
+    # A stiff rail mode at 225 kHz for 60 s: about 1.4e9 steps, far past the default budget
+    # (the wheel's output rate alone would not show it).
+    body = {
+        "preset": "meehan2020",
+        "rail": {"mass": 0.5, "damping": 1e3, "stiffness": 1e12},
+        "simulation": {"duration": 60},
+    }
+    r = await client.post(
+        "/simulate", content=json.dumps(body), headers={"content-type": "application/json"}
+    )
+    assert r.status_code == 422, r.text
+    assert r.json()["errors"][0]["field"] == "simulation.duration"
+    assert "steps" in r.json()["detail"] and "at most" in r.json()["detail"]
+    assert job_store().list_jobs(1, 0)[1] == before
+    # Accepted under a budget that allows it.
+    monkeypatch.setenv("SQUEAL_MAX_JOB_STEPS", str(10**10))
+    get_settings.cache_clear()
+    try:
+        from service.simulation_request import prepare
+
+        assert prepare(json.dumps(body).encode())["simulation"]["duration"] == 60
+    finally:
+        monkeypatch.delenv("SQUEAL_MAX_JOB_STEPS")
+        get_settings.cache_clear()
+
+
+@pytest.mark.slow
+def test_a_job_past_its_wall_clock_budget_fails_with_a_code(
+    tmp_path: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from service.jobs.runner import execute
+    from service.jobs.store import SqliteJobStore
+    from service.settings import get_settings
+    from service.simulation_request import prepare
+
+    store = SqliteJobStore(tmp_path / "jobs.db")
+    job = store.create(prepare(b'{"preset": "meehan2020", "simulation": {"duration": 2}}'))
+    monkeypatch.setenv("SQUEAL_MAX_JOB_SECONDS", "0.001")
+    get_settings.cache_clear()
+    try:
+        execute(store, job.id)
+    finally:
+        monkeypatch.delenv("SQUEAL_MAX_JOB_SECONDS")
+        get_settings.cache_clear()
+    done = store.get(job.id)
+    assert done is not None and done.status == "failed" and done.result is None
+    assert done.error is not None
+    assert (done.error["code"], done.error["status"]) == ("time_budget", 422)
+    assert "SQUEAL_MAX_JOB_SECONDS" in done.error["detail"]

@@ -3,6 +3,8 @@ integrator against SciPy, convergence, and the paper's runs."""
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -197,3 +199,28 @@ def test_history_channels_and_sampling() -> None:
 def test_angles_at_pi_over_2_are_refused() -> None:
     with pytest.raises(ValueError, match="π/2"):
         simulate(table1(contact_angle=np.pi / 2), duration=0.01)
+
+
+def test_budgets_end_a_run_with_a_status() -> None:
+    run = simulate(table1(), duration=1.0, max_steps=5_000)
+    assert run is not None and run.status == "step_budget"
+    assert 5_000 < run.steps + run.rejected_steps <= 5_000 + 50_000
+    run = simulate(table1(), duration=1.0, max_wall_time=1e-9)
+    assert run is not None and run.status == "time_budget"
+    assert run.time[-1] < 1.0  # ended early, history cut where it stopped
+
+
+def test_a_stop_is_seen_within_a_chunk() -> None:
+    # A stiff wheel (225 kHz) takes about 120,000 step attempts per 0.05 s chunk: the kernel
+    # returns every ATTEMPTS_PER_CALL attempts so that a stop request is seen at once.
+    stiff = table1(wheel_stiffness=1e12, wheel_mass=0.5)
+    polls: list[float] = []
+
+    def should_stop() -> bool:
+        polls.append(time.perf_counter())
+        return len(polls) >= 3
+
+    started = time.perf_counter()
+    assert simulate(stiff, duration=0.05, chunk=0.05, should_stop=should_stop) is None
+    assert len(polls) == 3  # stopped inside the first chunk
+    assert polls[0] - started < 0.5
