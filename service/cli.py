@@ -102,6 +102,7 @@ def _serve(args: argparse.Namespace) -> int:
 
     import uvicorn
 
+    from service.jobs import readiness
     from service.jobs.huey_app import job_queue, recover
     from service.jobs.worker_process import run_consumer
 
@@ -111,6 +112,7 @@ def _serve(args: argparse.Namespace) -> int:
     host = args.host or settings.host
     port = args.port if args.port is not None else settings.port
     sock = _listen(host, port)
+    readiness.clear()
     requeued = recover()
     if requeued:
         print(f"squeal: {requeued} queued or interrupted job(s) queued again", file=sys.stderr)

@@ -5,7 +5,12 @@ from __future__ import annotations
 from fastapi import FastAPI
 
 from service import allocator, openapi_spec, problems
+from service.jobs import readiness
+from service.jobs.store import iso
+from service.openapi_spec import problem_responses
+from service.problems import ProblemError
 from service.routers import predict, presets, simulate, stability
+from service.schemas import Readiness
 
 TAGS = [
     {"name": "predict", "description": "Analytical squeal prediction (Meehan 2020)."},
@@ -34,8 +39,27 @@ def create_app() -> FastAPI:
 
     @app.get("/health", tags=["meta"], operation_id="health")
     async def health() -> dict[str, str]:
-        """Liveness."""
+        """Liveness: the API answers."""
         return {"status": "ok"}
+
+    @app.get(
+        "/ready",
+        tags=["meta"],
+        operation_id="ready",
+        response_model=Readiness,
+        responses=problem_responses(503),
+    )
+    async def ready() -> Readiness:
+        """Readiness: the simulation workers have loaded their kernel (on the first start after
+        an install, compiling it takes about 20 s), so a job starts at once."""
+        since = readiness.ready_since()
+        if since is None:
+            raise ProblemError(
+                503,
+                "The simulation workers are still loading their kernel.",
+                headers={"Retry-After": "1"},
+            )
+        return Readiness(status="ready", workers_ready_at=iso(since) or "")
 
     openapi_spec.install(app)
     return app

@@ -371,6 +371,11 @@ class Stability(_Output):
     optimum: Optimum
 
 
+class Readiness(_Output):
+    status: Literal["ready"]
+    workers_ready_at: str = Field(description="When a worker had its kernel loaded.")
+
+
 class PresetSummary(_Output):
     name: str
     description: str
@@ -433,7 +438,11 @@ class SimulationOutcome(_Output):
     steps: int = Field(description="Accepted integrator steps.")
     rejected_steps: int = Field(description="Rejected integrator steps.")
     wall_time: float = Field(description="Wall time of the integration [s].")
-    history: History
+    history: History | None = Field(
+        default=None,
+        description="The decimated history; null when asked for without it (?history=false; "
+        "GET /simulate/{id}/history has it alone, as JSON or CSV).",
+    )
 
 
 class JobProblem(_Output):
@@ -457,6 +466,11 @@ class Job(_Output):
     finished_at: str | None
     result: SimulationOutcome | None
     error: JobProblem | None
+    expires_at: str | None = Field(
+        default=None,
+        description="When the finished job and its result are deleted (the service's "
+        "retention after finished_at); null while it runs.",
+    )
 
 
 class JobSummary(_Output):

@@ -34,6 +34,16 @@ class Settings(BaseSettings):
     max_job_seconds: float = Field(
         default=600.0, gt=0, description="Wall time one simulation job may take [s]."
     )
+    max_queued_jobs: int = Field(
+        default=10_000,
+        ge=1,
+        description="Jobs queued or running at once; a submission beyond answers 429.",
+    )
+    job_retention: float = Field(
+        default=7 * 24 * 3600.0,
+        gt=0,
+        description="How long a finished job and its result are kept [s] (default 7 days).",
+    )
     workers: int = Field(
         default_factory=lambda: os.cpu_count() or 1, ge=1, description="Simulation workers."
     )

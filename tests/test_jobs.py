@@ -160,6 +160,16 @@ def test_submit_poll_result(server: Server) -> None:
         }
         # The min/max decimation keeps the envelope: the extremes are the run's.
         assert max(history["wheel_velocity"]) >= result["peak_velocity"] * 0.999
+        # The history alone, or the job without it.
+        light = c.get(f"/simulate/{job['id']}", params={"history": "false"}).json()
+        assert light["result"]["history"] is None
+        assert light["result"]["velocity_amplitude"] == result["velocity_amplitude"]
+        assert c.get(f"/simulate/{job['id']}/history").json() == history
+        table = c.get(f"/simulate/{job['id']}/history", headers={"accept": "text/csv"})
+        assert table.headers["content-type"].startswith("text/csv")
+        lines = table.text.splitlines()
+        assert lines[0].split(",")[:2] == ["time", "wheel_displacement"]
+        assert len(lines) == len(history["time"]) + 1
         listed = c.get("/simulate", params={"limit": 5}).json()
         assert listed["total"] == 1 and listed["jobs"][0]["id"] == job["id"]
         assert "result" not in listed["jobs"][0]
@@ -291,3 +301,10 @@ def test_a_start_that_cannot_listen_runs_no_recovery(tmp_path: Path) -> None:
     assert result.returncode == 4 and b"cannot listen" in result.stderr
     after = store.get(job.id)
     assert after is not None and after.status == "running"  # recovery did not run
+
+
+def test_ready_once_the_workers_have_their_kernel(server: Server) -> None:
+    with server.client() as c:
+        wait_until(lambda: c.get("/ready").status_code == 200, "the workers ready", deadline=60)
+        body = c.get("/ready").json()
+        assert body["status"] == "ready" and body["workers_ready_at"]

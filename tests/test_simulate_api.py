@@ -115,3 +115,63 @@ def test_a_job_past_its_wall_clock_budget_fails_with_a_code(
     assert done.error is not None
     assert (done.error["code"], done.error["status"]) == ("time_budget", 422)
     assert "SQUEAL_MAX_JOB_SECONDS" in done.error["detail"]
+
+
+async def test_a_full_queue_answers_429_with_retry_after(
+    client: httpx.AsyncClient, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from service.settings import get_settings
+
+    body = json.dumps({"preset": "meehan2020", "simulation": {"duration": 0.1}})
+    headers = {"content-type": "application/json"}
+    unfinished = job_store().unfinished()  # in process nothing runs them
+    monkeypatch.setenv("SQUEAL_MAX_QUEUED_JOBS", str(unfinished + 1))
+    get_settings.cache_clear()
+    try:
+        assert (await client.post("/simulate", content=body, headers=headers)).status_code == 202
+        r = await client.post("/simulate", content=body, headers=headers)
+        assert r.status_code == 429 and r.headers["retry-after"] == "10"
+        assert r.headers["content-type"] == "application/problem+json"
+        assert "SQUEAL_MAX_QUEUED_JOBS" in r.json()["detail"]
+    finally:
+        monkeypatch.delenv("SQUEAL_MAX_QUEUED_JOBS")
+        get_settings.cache_clear()
+
+
+async def test_finished_jobs_expire(
+    client: httpx.AsyncClient, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from service.settings import get_settings
+
+    store = job_store()
+    job = store.create({"case": {}, "simulation": {}})
+    problem = {"type": "about:blank", "title": "t", "status": 422, "detail": "d", "code": "x"}
+    store.fail(job.id, problem)
+    shown = (await client.get(f"/simulate/{job.id}")).json()
+    finished = store.get(job.id)
+    assert finished is not None and finished.finished_at is not None
+    # expires_at is finished_at plus the retention (7 days by default).
+    from datetime import datetime
+
+    expires = datetime.fromisoformat(shown["expires_at"]).timestamp()
+    assert expires - finished.finished_at == pytest.approx(7 * 24 * 3600, abs=0.01)
+    monkeypatch.setenv("SQUEAL_JOB_RETENTION", "1e-6")
+    get_settings.cache_clear()
+    try:
+        body = json.dumps({"preset": "meehan2020", "simulation": {"duration": 0.1}})
+        r = await client.post(
+            "/simulate", content=body, headers={"content-type": "application/json"}
+        )
+        assert r.status_code == 202
+        assert (await client.get(f"/simulate/{job.id}")).status_code == 404
+    finally:
+        monkeypatch.delenv("SQUEAL_JOB_RETENTION")
+        get_settings.cache_clear()
+
+
+async def test_not_ready_without_workers(client: httpx.AsyncClient) -> None:
+    # In process no worker runs: the API is alive but not ready for jobs.
+    assert (await client.get("/health")).status_code == 200
+    r = await client.get("/ready")
+    assert r.status_code == 503 and r.headers["retry-after"] == "1"
+    assert r.headers["content-type"] == "application/problem+json"

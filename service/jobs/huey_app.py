@@ -10,6 +10,7 @@ queue is first asked for.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from functools import cache
 from typing import Any
@@ -65,7 +66,9 @@ def enqueue(job_id: str) -> None:
 
 
 def recover() -> int:
-    """At start: interrupted jobs back to queued, and the queue rebuilt from the store."""
+    """At start: expired jobs deleted, interrupted jobs back to queued, and the queue rebuilt
+    from the store."""
+    job_store().purge_finished(time.time() - get_settings().job_retention)
     ids = job_store().requeue_interrupted()
     queue = job_queue()
     queue.huey.flush()

@@ -84,6 +84,12 @@ class JobStore(Protocol):
 
     def cancel_requested(self, job_id: str) -> bool: ...
 
+    def unfinished(self) -> int:
+        """How many jobs are queued or running."""
+
+    def purge_finished(self, before: float) -> int:
+        """Delete the jobs that finished before ``before`` (a Unix time); how many."""
+
     def requeue_interrupted(self) -> list[str]:
         """Running jobs (their process died) go back to queued; returns all queued ids."""
 
@@ -104,6 +110,7 @@ create table if not exists jobs (
 );
 create index if not exists jobs_created on jobs (created_at desc);
 create index if not exists jobs_status on jobs (status);
+create index if not exists jobs_finished on jobs (finished_at);
 """
 
 
@@ -229,6 +236,19 @@ class SqliteJobStore:
         with self._db() as db:
             row = db.execute("select cancel_requested from jobs where id = ?", (job_id,)).fetchone()
         return bool(row and row[0])
+
+    def unfinished(self) -> int:
+        with self._db() as db:
+            row = db.execute(
+                "select count(*) from jobs where status in ('queued', 'running')"
+            ).fetchone()
+        return int(row[0])
+
+    def purge_finished(self, before: float) -> int:
+        cur = self._run(
+            "delete from jobs where finished_at is not null and finished_at < ?", (before,)
+        )
+        return int(cur.rowcount)
 
     def requeue_interrupted(self) -> list[str]:
         with self._db() as db:

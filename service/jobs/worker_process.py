@@ -15,6 +15,8 @@ from typing import Any
 from huey import Huey
 from huey.consumer import Consumer
 
+from service.jobs.readiness import mark_ready
+
 log = logging.getLogger("squeal.jobs")
 
 
@@ -37,6 +39,7 @@ def warm_up() -> None:
 
     started = time.perf_counter()
     simulate(CaseBatch.from_case(MEEHAN2020), duration=1e-3)
+    mark_ready()
     log.info("simulation kernel ready in %.2f s", time.perf_counter() - started)
 
 

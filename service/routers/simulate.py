@@ -2,26 +2,31 @@
 
 from __future__ import annotations
 
+import csv
+import io
+import time
 from typing import Any
 
 from fastapi import APIRouter, Query, Request, Response
 from starlette.concurrency import run_in_threadpool
 
 from service import simulation_request
-from service.http_io import media_type, read_body
+from service.http_io import CSV, JSON, media_type, read_body, wants
 from service.jobs.huey_app import enqueue
 from service.jobs.status import FINISHED
 from service.jobs.store import Job, iso, job_store
 from service.openapi_spec import problem_responses, request_body
 from service.problems import ProblemError
+from service.schemas import History, JobList, JobSummary, SimulationRequest
 from service.schemas import Job as JobModel
-from service.schemas import JobList, JobSummary, SimulationRequest
 from service.settings import get_settings
 
 router = APIRouter(prefix="/simulate", tags=["simulate"])
 
 #: Seconds a client should wait before polling again.
 RETRY_AFTER = "1"
+#: Seconds a client should wait before submitting again to a full queue.
+QUEUE_FULL_RETRY_AFTER = "10"
 
 
 def _times(job: Job) -> dict[str, Any]:
@@ -35,8 +40,15 @@ def _times(job: Job) -> dict[str, Any]:
     }
 
 
-def job_model(job: Job) -> JobModel:
-    return JobModel.model_validate({**_times(job), "result": job.result, "error": job.error})
+def job_model(job: Job, history: bool = True) -> JobModel:
+    result = job.result
+    if result is not None and not history:
+        result = {k: v for k, v in result.items() if k != "history"}
+    retention = get_settings().job_retention
+    expires = None if job.finished_at is None else iso(job.finished_at + retention)
+    return JobModel.model_validate(
+        {**_times(job), "result": result, "error": job.error, "expires_at": expires}
+    )
 
 
 def _get(job_id: str) -> Job:
@@ -47,8 +59,19 @@ def _get(job_id: str) -> Job:
 
 
 def _submit(body: bytes) -> Job:
+    settings = get_settings()
+    store = job_store()
     request = simulation_request.prepare(body)  # 422 before any job exists
-    job = job_store().create(request)
+    # Expired jobs go here, where the store is written anyway: no timer to run.
+    store.purge_finished(time.time() - settings.job_retention)
+    if store.unfinished() >= settings.max_queued_jobs:
+        raise ProblemError(
+            429,
+            f"{settings.max_queued_jobs:,} jobs are queued or running, the service's limit "
+            "(SQUEAL_MAX_QUEUED_JOBS); submit again later.",
+            headers={"Retry-After": QUEUE_FULL_RETRY_AFTER},
+        )
+    job = store.create(request)
     enqueue(job.id)
     return job
 
@@ -59,7 +82,7 @@ def _submit(body: bytes) -> Job:
     status_code=202,
     response_model=JobModel,
     openapi_extra=request_body(SimulationRequest),
-    responses=problem_responses(400, 404, 413, 415, 422),
+    responses=problem_responses(400, 404, 413, 415, 422, 429),
 )
 async def submit(request: Request, response: Response) -> JobModel:
     """Queue a nonlinear time-domain simulation of a case; poll the Location it answers."""
@@ -94,12 +117,46 @@ async def list_jobs(
     response_model=JobModel,
     responses=problem_responses(404),
 )
-async def get_job(job_id: str, response: Response) -> JobModel:
+async def get_job(
+    job_id: str,
+    response: Response,
+    history: bool = Query(True, description="Include the result's history (false: leave it out)."),
+) -> JobModel:
     """A job's status, progress and, once finished, its result or error."""
     job = await run_in_threadpool(_get, job_id)
     if job.status not in FINISHED:
         response.headers["Retry-After"] = RETRY_AFTER
-    return job_model(job)
+    return job_model(job, history)
+
+
+@router.get(
+    "/{job_id}/history",
+    operation_id="get_simulation_history",
+    response_model=History,
+    responses={
+        **problem_responses(404, 409),
+        200: {"content": {CSV: {"schema": {"type": "string"}}}},
+    },
+)
+async def get_history(job_id: str, request: Request) -> Any:
+    """The decimated history of a succeeded job alone: JSON, or CSV by Accept (a column a
+    channel, SI units)."""
+    job = await run_in_threadpool(_get, job_id)
+    if job.result is None:
+        raise ProblemError(409, f"Job {job_id} has no result ({job.status.value}).")
+    history = History.model_validate(job.result["history"])
+    if wants(request, JSON) != CSV:
+        return history
+    return Response(_history_csv(history), media_type=CSV)
+
+
+def _history_csv(history: History) -> bytes:
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    names = list(History.model_fields)
+    writer.writerow(names)
+    writer.writerows(zip(*(getattr(history, n) for n in names), strict=True))
+    return out.getvalue().encode()
 
 
 @router.delete(
