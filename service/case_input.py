@@ -460,18 +460,38 @@ def _csv_value(column: str, text: str) -> Any:
         return text  # left to the schema, which names the field and says it is not a number
 
 
+#: Most columns of a CSV body: every leaf of a case and the preset, with room to spare.
+MAX_CSV_COLUMNS = 4 * (len(LEAVES) + 1)
+#: Longest CSV cell [characters]: a number, a label or a preset name is far shorter.
+MAX_CSV_CELL = 256
+
+
 def csv_rows(body: bytes) -> list[dict[str, Any]]:
     """One nested case object per row; dotted column names (``wheel.mass``); an empty cell
-    is absent."""
+    is absent.
+
+    The header is measured before anything is parsed, and every cell is bounded, so that a
+    body of a million columns or one huge cell is refused at once, in constant memory.
+    """
+    head = body[: body.find(b"\n")] if b"\n" in body else body
+    columns = head.count(b",") + 1
+    if columns > MAX_CSV_COLUMNS:
+        raise ProblemError(
+            400, f"CSV header: {columns:,} columns; at most {MAX_CSV_COLUMNS} are accepted."
+        )
     try:
         text = body.decode("utf-8-sig")
     except UnicodeDecodeError:
         raise ProblemError(400, "The CSV body is not UTF-8.") from None
+    csv.field_size_limit(MAX_CSV_CELL)  # the csv module's own bound, process-wide
     reader = csv.reader(io.StringIO(text))
     try:
         return _rows(reader)
-    except csv.Error as exc:  # a cell longer than the csv module's field limit, a stray NUL
-        raise ProblemError(400, f"CSV line {reader.line_num}: {exc}.") from None
+    except csv.Error as exc:  # a cell longer than MAX_CSV_CELL, a stray NUL
+        raise ProblemError(
+            400,
+            f"CSV line {reader.line_num}: {exc} (a cell holds at most {MAX_CSV_CELL} characters).",
+        ) from None
 
 
 def _rows(reader: Any) -> list[dict[str, Any]]:

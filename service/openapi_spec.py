@@ -10,13 +10,42 @@ from fastapi.openapi.utils import get_openapi
 from pydantic import BaseModel
 from pydantic.json_schema import models_json_schema
 
+from domain.parameters import PRESET_DESCRIPTIONS, PRESETS
 from service.problems import PROBLEM_JSON, status_title
 from service.schemas import BatchRequest, Case, Problem, SimulationRequest
 
 
+def _examples(model: type[BaseModel]) -> dict[str, Any]:
+    """Request examples: each built-in preset by name, and the first one written out."""
+    one: dict[str, dict[str, Any]] = {
+        n: {"summary": PRESET_DESCRIPTIONS[n], "value": {"preset": n}} for n in PRESETS
+    }
+    name = next(iter(PRESETS))
+    one[f"{name}-written-out"] = {
+        "summary": "The same case without a preset",
+        "value": PRESETS[name],
+    }
+    if model is BatchRequest:
+        return {
+            "presets": {
+                "summary": "One case of each preset",
+                "value": {"cases": [{"preset": n} for n in PRESETS]},
+            }
+        }
+    if model is SimulationRequest:
+        return {
+            n: {**e, "value": {**e["value"], "simulation": {"duration": 1.0}}}
+            for n, e in one.items()
+        }
+    return one
+
+
 def request_body(model: type[BaseModel], csv: bool = False) -> dict[str, Any]:
     content: dict[str, Any] = {
-        "application/json": {"schema": {"$ref": f"#/components/schemas/{model.__name__}"}}
+        "application/json": {
+            "schema": {"$ref": f"#/components/schemas/{model.__name__}"},
+            "examples": _examples(model),
+        }
     }
     if csv:
         content["text/csv"] = {

@@ -218,7 +218,9 @@ class Case(_Input):
 class BatchRequest(_Input):
     """Many cases, answered in order."""
 
-    cases: list[Case] = Field(description="The cases, at most the service's batch limit.")
+    cases: list[Case] = Field(
+        min_length=1, description="The cases, at least one and at most the service's batch limit."
+    )
 
 
 class SimulationSettings(_Input):

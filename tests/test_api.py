@@ -472,3 +472,16 @@ async def test_legal_but_unusual_values_are_flagged(
     assert code in {w["code"] for w in body["scope"]["warnings"]}
     plain = (await post(client, "/predict", {"preset": "meehan2020"})).json()
     assert plain["scope"]["warnings"] == []
+
+
+async def test_the_spec_request_examples_are_accepted(client: httpx.AsyncClient) -> None:
+    spec = (await client.get("/openapi.json")).json()
+    tried = 0
+    for path, operations in spec["paths"].items():
+        for method, operation in operations.items():
+            content = operation.get("requestBody", {}).get("content", {})
+            for example in content.get("application/json", {}).get("examples", {}).values():
+                r = await client.request(method, path, json=example["value"])
+                assert r.status_code in (200, 202), (path, r.text)
+                tried += 1
+    assert tried >= 13  # four for each single-case operation, one batch

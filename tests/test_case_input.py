@@ -363,3 +363,18 @@ def test_stored_cases_of_either_rail_form_run() -> None:
     new = case_input.resolved_case(Case.model_validate({"preset": "meehan2020", "rail": flat}))
     assert new["rail"] == {"vertical": flat, "lateral": flat}
     _equal(case_input.batch_from_stored(old), case_input.batch_from_stored(new))
+
+
+def test_csv_bodies_past_the_limits_are_refused_at_once() -> None:
+    import time as clock
+
+    wide = ("preset," + ",".join(f"x{i}" for i in range(1_000_000)) + "\nmeehan2020\n").encode()
+    started = clock.perf_counter()
+    problem = _outcome(case_input.batch_from_csv, wide, LIMIT)
+    assert isinstance(problem, ProblemError) and problem.status == 400
+    assert "1,000,001 columns" in problem.detail
+    assert clock.perf_counter() - started < 0.1  # the header is counted, not parsed
+    long_cell = b"preset,wheel.mass\nmeehan2020," + b"1" * 10_000 + b"\n"
+    problem = _outcome(case_input.batch_from_csv, long_cell, LIMIT)
+    assert isinstance(problem, ProblemError) and problem.status == 400
+    assert "CSV line 2" in problem.detail and "256 characters" in problem.detail
