@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import FastAPI
 
-from service import allocator, openapi_spec, problems
+from service import allocator, auth, openapi_spec, problems
 from service.jobs import readiness
 from service.jobs.store import iso
 from service.openapi_spec import problem_responses
@@ -32,6 +32,7 @@ def create_app() -> FastAPI:
         openapi_tags=TAGS,
     )
     problems.install(app)
+    app.add_middleware(auth.ApiKeys)
     app.include_router(predict.router)
     app.include_router(stability.router)
     app.include_router(simulate.router)

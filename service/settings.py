@@ -44,9 +44,19 @@ class Settings(BaseSettings):
         gt=0,
         description="How long a finished job and its result are kept [s] (default 7 days).",
     )
+    api_keys: str | None = Field(
+        default=None,
+        description="Comma-separated API keys; absent: the service is open. With keys every "
+        "endpoint but /health and /ready needs one, and a caller sees only its own jobs.",
+    )
     workers: int = Field(
         default_factory=lambda: os.cpu_count() or 1, ge=1, description="Simulation workers."
     )
+
+    @property
+    def api_key_list(self) -> tuple[str, ...]:
+        """The API keys, without blanks."""
+        return tuple(k.strip() for k in (self.api_keys or "").split(",") if k.strip())
 
 
 @cache

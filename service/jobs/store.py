@@ -39,6 +39,7 @@ class Job:
     error: dict[str, Any] | None
     cancel_requested: bool
     attempts: int
+    owner: str | None = None
 
 
 def _result(text: str | None) -> dict[str, Any] | None:
@@ -59,11 +60,13 @@ def iso(timestamp: float | None) -> str | None:
 class JobStore(Protocol):
     """What the service and the tasks need of a job store."""
 
-    def create(self, request: dict[str, Any]) -> Job: ...
+    def create(self, request: dict[str, Any], owner: str | None = None) -> Job:
+        """A queued job; ``owner`` is the caller's identity where API keys are in force."""
 
     def get(self, job_id: str) -> Job | None: ...
 
-    def list_jobs(self, limit: int, offset: int) -> tuple[list[Job], int]: ...
+    def list_jobs(self, limit: int, offset: int, owner: str | None = None) -> tuple[list[Job], int]:
+        """The newest jobs and how many there are (of ``owner`` only, where given)."""
 
     def claim(self, job_id: str) -> Job | None:
         """queued -> running, atomically; None if the job is not queued any more."""
@@ -106,7 +109,8 @@ create table if not exists jobs (
     result text,
     error text,
     cancel_requested integer not null default 0,
-    attempts integer not null default 0
+    attempts integer not null default 0,
+    owner text
 );
 create index if not exists jobs_created on jobs (created_at desc);
 create index if not exists jobs_status on jobs (status);
@@ -123,6 +127,10 @@ class SqliteJobStore:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         with self._db() as db:
             db.executescript(_SCHEMA)
+            # Stores written before jobs had owners gain the column (their jobs have none).
+            names = {r["name"] for r in db.execute("pragma table_info(jobs)")}
+            if "owner" not in names:
+                db.execute("alter table jobs add column owner text")
 
     def _connect(self) -> sqlite3.Connection:
         db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
@@ -158,13 +166,15 @@ class SqliteJobStore:
             error=json.loads(row["error"]) if row["error"] else None,
             cancel_requested=bool(row["cancel_requested"]),
             attempts=row["attempts"],
+            owner=row["owner"],
         )
 
-    def create(self, request: dict[str, Any]) -> Job:
+    def create(self, request: dict[str, Any], owner: str | None = None) -> Job:
         job_id = uuid.uuid4().hex
         self._run(
-            "insert into jobs (id, status, created_at, request) values (?, 'queued', ?, ?)",
-            (job_id, time.time(), json.dumps(request)),
+            "insert into jobs (id, status, created_at, request, owner) "
+            "values (?, 'queued', ?, ?, ?)",
+            (job_id, time.time(), json.dumps(request), owner),
         )
         job = self.get(job_id)
         assert job is not None
@@ -175,13 +185,15 @@ class SqliteJobStore:
             row = db.execute("select * from jobs where id = ?", (job_id,)).fetchone()
         return self._job(row) if row else None
 
-    def list_jobs(self, limit: int, offset: int) -> tuple[list[Job], int]:
+    def list_jobs(self, limit: int, offset: int, owner: str | None = None) -> tuple[list[Job], int]:
+        mine = "where owner = ?" if owner is not None else ""
+        args: tuple[Any, ...] = (owner,) if owner is not None else ()
         with self._db() as db:
             rows = db.execute(
-                "select * from jobs order by created_at desc, id limit ? offset ?",
-                (limit, offset),
+                f"select * from jobs {mine} order by created_at desc, id limit ? offset ?",
+                (*args, limit, offset),
             ).fetchall()
-            total = db.execute("select count(*) from jobs").fetchone()[0]
+            total = db.execute(f"select count(*) from jobs {mine}", args).fetchone()[0]
         return [self._job(r) for r in rows], int(total)
 
     def claim(self, job_id: str) -> Job | None:

@@ -51,14 +51,21 @@ def job_model(job: Job, history: bool = True) -> JobModel:
     )
 
 
-def _get(job_id: str) -> Job:
+def _owner(request: Request) -> str | None:
+    """The caller's identity where API keys are in force (see :mod:`service.auth`)."""
+    owner: str | None = getattr(request.state, "owner", None)
+    return owner
+
+
+def _get(job_id: str, owner: str | None) -> Job:
     job = job_store().get(job_id)
-    if job is None:
+    # Another caller's job is as absent as one that never was.
+    if job is None or (owner is not None and job.owner != owner):
         raise ProblemError(404, f"No simulation job {job_id!r}.")
     return job
 
 
-def _submit(body: bytes) -> Job:
+def _submit(body: bytes, owner: str | None) -> Job:
     settings = get_settings()
     store = job_store()
     request = simulation_request.prepare(body)  # 422 before any job exists
@@ -71,7 +78,7 @@ def _submit(body: bytes) -> Job:
             "(SQUEAL_MAX_QUEUED_JOBS); submit again later.",
             headers={"Retry-After": QUEUE_FULL_RETRY_AFTER},
         )
-    job = store.create(request)
+    job = store.create(request, owner)
     enqueue(job.id)
     return job
 
@@ -88,7 +95,7 @@ async def submit(request: Request, response: Response) -> JobModel:
     """Queue a nonlinear time-domain simulation of a case; poll the Location it answers."""
     media_type(request)
     body = await read_body(request, get_settings().max_body_bytes)
-    job = await run_in_threadpool(_submit, body)
+    job = await run_in_threadpool(_submit, body, _owner(request))
     response.headers["Location"] = f"/simulate/{job.id}"
     response.headers["Retry-After"] = RETRY_AFTER
     return job_model(job)
@@ -96,13 +103,14 @@ async def submit(request: Request, response: Response) -> JobModel:
 
 @router.get("", operation_id="list_simulations", response_model=JobList)
 async def list_jobs(
+    request: Request,
     limit: int = Query(20, ge=1, le=200, description="Jobs per page."),
     offset: int = Query(
         0, ge=0, le=2**31 - 1, description="Jobs to skip, newest first (at most 2^31 − 1)."
     ),
 ) -> JobList:
     """Recent jobs, newest first, without their results."""
-    jobs, total = await run_in_threadpool(job_store().list_jobs, limit, offset)
+    jobs, total = await run_in_threadpool(job_store().list_jobs, limit, offset, _owner(request))
     return JobList(
         jobs=[JobSummary.model_validate(_times(j)) for j in jobs],
         total=total,
@@ -119,11 +127,12 @@ async def list_jobs(
 )
 async def get_job(
     job_id: str,
+    request: Request,
     response: Response,
     history: bool = Query(True, description="Include the result's history (false: leave it out)."),
 ) -> JobModel:
     """A job's status, progress and, once finished, its result or error."""
-    job = await run_in_threadpool(_get, job_id)
+    job = await run_in_threadpool(_get, job_id, _owner(request))
     if job.status not in FINISHED:
         response.headers["Retry-After"] = RETRY_AFTER
     return job_model(job, history)
@@ -141,7 +150,7 @@ async def get_job(
 async def get_history(job_id: str, request: Request) -> Any:
     """The decimated history of a succeeded job alone: JSON, or CSV by Accept (a column a
     channel, SI units)."""
-    job = await run_in_threadpool(_get, job_id)
+    job = await run_in_threadpool(_get, job_id, _owner(request))
     if job.result is None:
         raise ProblemError(409, f"Job {job_id} has no result ({job.status.value}).")
     history = History.model_validate(job.result["history"])
@@ -166,11 +175,12 @@ def _history_csv(history: History) -> bytes:
     status_code=202,
     responses=problem_responses(404, 409),
 )
-async def cancel(job_id: str) -> JobModel:
+async def cancel(job_id: str, request: Request) -> JobModel:
     """Cancel a job: a queued one never runs; a running one stops within a second."""
+    owner = _owner(request)
 
     def _cancel() -> Job:
-        job = _get(job_id)
+        job = _get(job_id, owner)
         if job.status in FINISHED:
             raise ProblemError(409, f"Job {job_id} has already finished ({job.status.value}).")
         cancelled = job_store().cancel(job_id)
