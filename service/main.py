@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from fastapi import FastAPI
+from fastapi_offline import FastAPIOffline
 
 from service import allocator, auth, openapi_spec, problems
 from service.jobs import readiness
@@ -23,7 +24,9 @@ TAGS = [
 
 def create_app() -> FastAPI:
     allocator.tune_memory_allocator()
-    app = FastAPI(
+    # /docs and /redoc served from assets installed with the package: they render offline,
+    # where track-asset systems usually live.
+    app = FastAPIOffline(
         title="Wheel squeal prediction",
         version="0.1.0",
         description="Railway wheel squeal under mode coupling: P. A. Meehan, J. Sound Vib. "

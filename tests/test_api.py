@@ -485,3 +485,16 @@ async def test_the_spec_request_examples_are_accepted(client: httpx.AsyncClient)
                 assert r.status_code in (200, 202), (path, r.text)
                 tried += 1
     assert tried >= 13  # four for each single-case operation, one batch
+
+
+async def test_the_docs_load_nothing_from_another_host(client: httpx.AsyncClient) -> None:
+    import re
+
+    for page in ("/docs", "/redoc"):
+        r = await client.get(page)
+        assert r.status_code == 200 and r.headers["content-type"].startswith("text/html")
+        sources = re.findall(r'(?:src|href)="([^"]+)"', r.text)
+        assert sources and not [s for s in sources if "://" in s], sources
+        for source in sources:
+            asset = await client.get(source)
+            assert asset.status_code == 200 and len(asset.content) > 1000, source
