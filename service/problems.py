@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable, Sequence
 from http import HTTPStatus
 from typing import Any
@@ -127,6 +128,18 @@ def from_validation_errors(errors: Sequence[Any], prefix: Sequence[Any] = ()) ->
     return ProblemError(422, f"{first['field']}: {first['message']}", items[:50])
 
 
+def _allowed(app: FastAPI, request: Request) -> str:
+    """The methods the OpenAPI document gives the request's path (routes of one path are
+    separate routes here, so no single one knows them all)."""
+    path = request.url.path
+    methods: set[str] = set()
+    for template, operations in app.openapi().get("paths", {}).items():
+        pattern = re.sub(r"\\{[^/]+?\\}", "[^/]+", re.escape(template))
+        if re.fullmatch(pattern, path):
+            methods |= {m.upper() for m in operations}
+    return ", ".join(sorted(methods))
+
+
 def install(app: FastAPI) -> None:
     """Register the handlers that turn every error into a problem document."""
 
@@ -145,8 +158,11 @@ def install(app: FastAPI) -> None:
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException) -> Response:
         detail = exc.detail if isinstance(exc.detail, str) else str(exc.detail)
-        # Starlette's headers carry what the status needs, such as Allow on a 405.
+        # Starlette's headers carry what the status needs, such as Allow on a 405 (of the
+        # first route of the path only: each method here is a route of its own).
         headers = dict(exc.headers) if exc.headers else None
+        if exc.status_code == 405:
+            headers = {**(headers or {}), "Allow": _allowed(app, request)}
         return ProblemError(exc.status_code, detail, headers=headers).response(request.url.path)
 
     @app.exception_handler(Exception)

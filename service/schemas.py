@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any, Literal, TypeAlias
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from domain.batch import WheelPosition
+from domain.batch import CASE_LAYOUT, DEFAULTED_FIELDS, WheelPosition
 from domain.coupling import CouplingEffect, Regime
 from domain.prediction import AmplitudeStatus, ScopeWarning
 from service.jobs.status import JobStatus
@@ -89,6 +89,77 @@ def _angle(description: str, note: str = "", le: float = _PI_2) -> Any:
     return _quantity(description, "rad", ge=0, le=le, note=note)
 
 
+_FLAT_RAIL = ("mass", "damping", "stiffness")
+_NUMBER = {"type": "number"}
+
+
+def _given(key: str, kind: str) -> dict[str, Any]:
+    return {"required": [key], "properties": {key: {"type": kind}}}
+
+
+#: The rail's one-form rule (Rail._one_form) in JSON Schema: not a contact-direction value
+#: together with a vertical or lateral mode.
+_ONE_RAIL_FORM: dict[str, Any] = {
+    "not": {
+        "allOf": [
+            {"anyOf": [_given(k, "number") for k in _FLAT_RAIL]},
+            {"anyOf": [_given(d, "object") for d in ("vertical", "lateral")]},
+        ]
+    }
+}
+_RAIL_MODE = {
+    "type": "object",
+    "required": list(_FLAT_RAIL),
+    "properties": dict.fromkeys(_FLAT_RAIL, _NUMBER),
+}
+
+
+def _complete_case() -> dict[str, Any]:
+    """A case without a preset: every section, with every field the model needs (the
+    domain's defaulted ones aside), and the rail whole in one of its forms."""
+    sections: dict[str, Any] = {}
+    for field, path in CASE_LAYOUT.items():
+        section, _, leaf = path.partition(".")
+        if field in DEFAULTED_FIELDS or section == "rail":
+            continue
+        node = sections.setdefault(section, {"type": "object", "required": [], "properties": {}})
+        node["required"].append(leaf)
+        node["properties"][leaf] = {"type": "string" if leaf == "position" else "number"}
+    sections["rail"] = {
+        "anyOf": [
+            _RAIL_MODE,
+            {
+                "type": "object",
+                "required": ["vertical", "lateral"],
+                "properties": {"vertical": _RAIL_MODE, "lateral": _RAIL_MODE},
+            },
+        ]
+    }
+    return {"required": list(sections), "properties": sections}
+
+
+#: What the service accepts of a case, beyond each field's own schema: a preset (whose rail a
+#: contact-direction rail replaces only whole), or every field the model needs.
+_CASE_FORMS: dict[str, Any] = {
+    "anyOf": [
+        {
+            "required": ["preset"],
+            "properties": {
+                "preset": {"type": "string"},
+                "rail": {
+                    "anyOf": [
+                        {"type": "null"},
+                        {"not": {"anyOf": [_given(k, "number") for k in _FLAT_RAIL]}},
+                        _RAIL_MODE,
+                    ]
+                },
+            },
+        },
+        _complete_case(),
+    ]
+}
+
+
 class _Input(BaseModel):
     # strict: "74.5" is not a number; forbid: an unknown field is an error, never ignored.
     model_config = ConfigDict(strict=True, extra="forbid", frozen=True)
@@ -122,6 +193,8 @@ class RailMode(_Input):
 class Rail(_Input):
     """The rail mode: either directly in the contact direction (mass, damping, stiffness) or
     as vertical and lateral modes, rotated to the contact angle by (A.1)."""
+
+    model_config = ConfigDict(json_schema_extra=_ONE_RAIL_FORM)
 
     mass: float | None = _quantity(
         "Rail modal mass in the contact direction m_r", "kg", ge=0.1, le=1e5
@@ -205,6 +278,8 @@ class Case(_Input):
     """One squeal case. `preset` names a built-in parameter set (GET /presets); the fields
     given here override it, field by field within each object. Without a preset every field
     except the optional ones (mode_angle, slip_slope, sliding_slope) is required."""
+
+    model_config = ConfigDict(json_schema_extra=_CASE_FORMS)
 
     preset: str | None = Field(default=None, description="Built-in parameter set to start from.")
     wheel: Wheel | None = None

@@ -1,0 +1,78 @@
+"""Schemathesis over the committed spec against a real `squeal serve`: no server error, no
+answer that does not match the spec, no schema-valid body refused but those the README
+justifies (cross-field checks a JSON Schema cannot state)."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from test_jobs import Server
+
+pytestmark = pytest.mark.slow
+
+ROOT = Path(__file__).resolve().parents[1]
+SPEC = ROOT / "openapi" / "openapi.json"
+
+#: (operation, check, why): the refusals a schema cannot rule out, justified in the README.
+JUSTIFIED = (
+    # duration × sample_rate beyond 2,000,000 samples, a rate below 8 per wheel period, a run
+    # past the step budget: they relate fields (and the case's mode frequencies).
+    ("POST /simulate", "ST202", re.compile(r"simulation\.(sample_rate|duration)")),
+    # A CSV body is a string to the schema; its header names the fields.
+    ("POST /predict/batch", "ST202", re.compile(r"Content-Type: text/csv")),
+    # DELETE /simulate/{id} cancels a job; the job stays, cancelled, until it expires.
+    ("Stateful tests", "ST301", re.compile(r"DELETE /simulate/")),
+)
+
+
+def _failures(report: str) -> list[tuple[str, str, str]]:
+    """(operation, check code, the failure's text) of each failure in the report."""
+    found = []
+    blocks = re.split(r"\n_{5,} (.+?) _{5,}\n", report)
+    for operation, body in zip(blocks[1::2], blocks[2::2], strict=True):
+        for code in re.findall(r"^- (ST\d+|[A-Z][\w ]+)", body, re.M):
+            found.append((operation.strip(), code.split()[0], body))
+    return found
+
+
+def test_schemathesis_finds_nothing_unjustified(tmp_path: Path) -> None:
+    server = Server(tmp_path)
+    server.start()
+    try:
+        run = subprocess.run(
+            [
+                str(Path(sys.executable).with_name("schemathesis")),
+                "run",
+                str(SPEC),
+                "--url",
+                server.url,
+                "--checks",
+                "all",
+                "--max-examples",
+                "5",
+                "--generation-deterministic",
+                "--workers",
+                "2",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=300,
+            cwd=ROOT,
+        )
+    finally:
+        server.stop()
+    report = run.stdout + run.stderr
+    assert "API Operations" in report, report[-3000:]
+    unjustified = [
+        (operation, code)
+        for operation, code, body in _failures(report)
+        if not any(
+            operation == op and code == check and why.search(body) for op, check, why in JUSTIFIED
+        )
+    ]
+    assert not unjustified, report[-6000:]
+    assert re.search(r"Tested: (\d+)", report) and "Selected: 12/12" in report
