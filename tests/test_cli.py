@@ -98,3 +98,17 @@ def test_no_server_exits_3_with_one_line(capsys: pytest.CaptureFixture[str]) -> 
     url = f"http://127.0.0.1:{port}"
     assert main(["simulate", "--preset", "meehan2020", "--url", url]) == 3
     assert "no answer from" in _one_line(capsys.readouterr().err)
+
+
+def test_the_listening_socket_gets_tcp_nodelay_connections() -> None:
+    # asyncio turns Nagle's algorithm off for accepted connections only when the listening
+    # socket's protocol is IPPROTO_TCP; without that every answer waited ~40 ms (bench/load.py).
+    import socket
+
+    from service.cli import _listen
+
+    sock = _listen("127.0.0.1", 0)
+    try:
+        assert sock.proto == socket.IPPROTO_TCP
+    finally:
+        sock.close()
