@@ -98,6 +98,7 @@ def _serve(args: argparse.Namespace) -> int:
     nothing: the data directory's lock, the listening socket, then the recovery of
     interrupted jobs, the workers and the API.
     """
+    import math
     import multiprocessing
 
     import uvicorn
@@ -121,7 +122,11 @@ def _serve(args: argparse.Namespace) -> int:
     )
     consumer.start()
     try:
-        config = uvicorn.Config("service.main:app", log_level=args.log_level)
+        config = uvicorn.Config(
+            "service.main:app",
+            log_level=args.log_level,
+            timeout_keep_alive=math.ceil(settings.keep_alive_timeout),
+        )
         uvicorn.Server(config).run(sockets=[sock])
     finally:
         consumer.terminate()

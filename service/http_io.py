@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import asyncio
+
 from fastapi import Request
 
 from service.problems import ProblemError
+from service.settings import get_settings
 
 JSON = "application/json"
 CSV = "text/csv"
@@ -12,17 +15,25 @@ CSV = "text/csv"
 
 async def read_body(request: Request, limit: int) -> bytes:
     """The whole body, refusing (413) anything larger than ``limit`` bytes before reading it
-    when Content-Length tells, and while streaming when it does not."""
+    when Content-Length tells, and while streaming when it does not; 408 for a body that
+    takes longer than the settings' ``body_timeout`` to arrive (a stalled or slow sender)."""
     declared = request.headers.get("content-length")
     if declared is not None and declared.isdigit() and int(declared) > limit:
         raise ProblemError(413, f"The body of {declared} bytes exceeds the limit of {limit}.")
     chunks: list[bytes] = []
     size = 0
-    async for chunk in request.stream():
-        size += len(chunk)
-        if size > limit:
-            raise ProblemError(413, f"The body exceeds the limit of {limit} bytes.")
-        chunks.append(chunk)
+    seconds = get_settings().body_timeout
+    try:
+        async with asyncio.timeout(seconds):
+            async for chunk in request.stream():
+                size += len(chunk)
+                if size > limit:
+                    raise ProblemError(413, f"The body exceeds the limit of {limit} bytes.")
+                chunks.append(chunk)
+    except TimeoutError:
+        raise ProblemError(
+            408, f"The body did not arrive within {seconds:g} s (SQUEAL_BODY_TIMEOUT)."
+        ) from None
     body = b"".join(chunks)
     if not body:
         raise ProblemError(400, "The request has no body.")

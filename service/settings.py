@@ -49,6 +49,12 @@ class Settings(BaseSettings):
         description="Comma-separated API keys; absent: the service is open. With keys every "
         "endpoint but /health and /ready needs one, and a caller sees only its own jobs.",
     )
+    body_timeout: float = Field(
+        default=60.0, gt=0, description="Time a request body may take to arrive [s] (408)."
+    )
+    keep_alive_timeout: float = Field(
+        default=5.0, gt=0, description="Time an idle keep-alive connection is held [s]."
+    )
     workers: int = Field(
         default_factory=lambda: os.cpu_count() or 1, ge=1, description="Simulation workers."
     )

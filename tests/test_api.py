@@ -498,3 +498,27 @@ async def test_the_docs_load_nothing_from_another_host(client: httpx.AsyncClient
         for source in sources:
             asset = await client.get(source)
             assert asset.status_code == 200 and len(asset.content) > 1000, source
+
+
+async def test_a_body_that_does_not_arrive_in_time_is_408(
+    client: httpx.AsyncClient, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import asyncio
+
+    monkeypatch.setenv("SQUEAL_BODY_TIMEOUT", "0.2")
+    get_settings.cache_clear()
+    try:
+
+        async def stalled() -> AsyncIterator[bytes]:
+            yield b'{"preset": '
+            await asyncio.sleep(1.0)  # a sender that stalls past the timeout
+            yield b'"meehan2020"}'
+
+        r = await client.post(
+            "/predict", content=stalled(), headers={"content-type": "application/json"}
+        )
+        assert r.status_code == 408 and r.headers["content-type"] == "application/problem+json"
+        assert "SQUEAL_BODY_TIMEOUT" in r.json()["detail"]
+    finally:
+        monkeypatch.delenv("SQUEAL_BODY_TIMEOUT")
+        get_settings.cache_clear()
