@@ -13,30 +13,20 @@ from __future__ import annotations
 import asyncio
 import json
 import re
-import socket
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
 
-import httpx
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from bench.predict import machine  # noqa: E402
+from bench.predict import machine, serving  # noqa: E402
 from domain.parameters import MEEHAN2020  # noqa: E402
 
 LEVELS = (1, 16, 64)
 SECONDS = 5.0  # per level and endpoint
 BATCH = 1_000  # cases in one /predict/batch body
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 async def _client(port: int, request: bytes, end: float, latencies: list[float]) -> None:
@@ -72,32 +62,7 @@ async def _drive(port: int, path: str, body: bytes, concurrency: int) -> list[fl
 
 
 def main() -> None:
-    port = _free_port()
-    server = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "service.cli",
-            "serve",
-            "--port",
-            str(port),
-            "--log-level",
-            "warning",
-        ],
-        cwd=ROOT,
-    )
-    base = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + 60
-        while True:
-            try:
-                if httpx.get(f"{base}/health", timeout=1).status_code == 200:
-                    break
-            except httpx.TransportError:
-                pass
-            if time.monotonic() > deadline:
-                raise RuntimeError("the service did not start")
-            time.sleep(0.1)
+    with serving() as port:
         one = json.dumps({"preset": "meehan2020", "contact": {"angle": 0.16}}).encode()
         batch = json.dumps({"cases": [MEEHAN2020] * BATCH}).encode()
         rows = []
@@ -112,9 +77,6 @@ def main() -> None:
                 p50 = 1000 * statistics.median(latencies)
                 p99 = 1000 * latencies[min(len(latencies) - 1, int(0.99 * len(latencies)))]
                 rows.append((name, level, rate, rate * cases, p50, p99))
-    finally:
-        server.terminate()
-        server.wait(10)
     print(f"Machine: {machine()}\n")
     print("| endpoint | concurrency | requests/s | cases/s | p50 | p99 |")
     print("|---|---|---|---|---|---|")

@@ -14,6 +14,8 @@ import statistics
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import fields
 from pathlib import Path
 
@@ -95,7 +97,9 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def http_figures() -> dict[str, float]:
+@contextmanager
+def serving() -> Iterator[int]:
+    """A real `squeal serve` on a free loopback port, answering /health; yields the port."""
     port = free_port()
     server = subprocess.Popen(
         [
@@ -110,67 +114,68 @@ def http_figures() -> dict[str, float]:
         ],
         cwd=ROOT,
     )
-    base = f"http://127.0.0.1:{port}"
     try:
-        with httpx.Client(base_url=base, timeout=60) as client:
-            deadline = time.monotonic() + 30
-            while True:
-                try:
-                    if client.get("/health").status_code == 200:
-                        break
-                except httpx.TransportError:
-                    pass
-                if time.monotonic() > deadline:
-                    raise RuntimeError("the service did not start")
-                time.sleep(0.1)
-            one = orjson.dumps({"preset": "meehan2020", "contact": {"angle": 0.16}})
-            headers = {"content-type": "application/json"}
-            for _ in range(50):
-                client.post("/predict", content=one, headers=headers)
-            latencies = []
-            for _ in range(1000):
-                t = time.perf_counter()
-                r = client.post("/predict", content=one, headers=headers)
-                latencies.append(time.perf_counter() - t)
-                assert r.status_code == 200
-            latencies.sort()
-            full = MEEHAN2020
-            rng = np.random.default_rng(1)
-            items = []
-            for angle, attack in zip(
-                rng.uniform(0, 0.5, 10_000), rng.uniform(0.002, 0.03, 10_000), strict=True
-            ):
-                item = orjson.loads(orjson.dumps(full))
-                item["contact"]["angle"] = float(angle)
-                item["operation"]["angle_of_attack"] = float(attack)
-                items.append(item)
-            body = orjson.dumps({"cases": items})
-            text = "preset,contact.angle,operation.angle_of_attack\n" + "".join(
-                f"meehan2020,{i['contact']['angle']!r},{i['operation']['angle_of_attack']!r}\n"
-                for i in items
-            )
-
-            def batch(content: bytes | str, kind: str) -> float:
-                times = []
-                for _ in range(12):
-                    t = time.perf_counter()
-                    r = client.post(
-                        "/predict/batch", content=content, headers={"content-type": kind}
-                    )
-                    times.append(time.perf_counter() - t)
-                    assert r.status_code == 200, r.text[:300]
-                return 10_000 / statistics.median(times[2:])
-
-            return {
-                "p50_ms": 1000 * latencies[len(latencies) // 2],
-                "p99_ms": 1000 * latencies[int(len(latencies) * 0.99)],
-                "batch_json": batch(body, "application/json"),
-                "batch_csv": batch(text, "text/csv"),
-                "body_mb": len(body) / 1e6,
-            }
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                if httpx.get(f"http://127.0.0.1:{port}/health", timeout=1).status_code == 200:
+                    break
+            except httpx.TransportError:
+                pass
+            if time.monotonic() > deadline:
+                raise RuntimeError("the service did not start")
+            time.sleep(0.1)
+        yield port
     finally:
         server.terminate()
         server.wait(10)
+
+
+def http_figures() -> dict[str, float]:
+    with serving() as port, httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=60) as client:
+        one = orjson.dumps({"preset": "meehan2020", "contact": {"angle": 0.16}})
+        headers = {"content-type": "application/json"}
+        for _ in range(50):
+            client.post("/predict", content=one, headers=headers)
+        latencies = []
+        for _ in range(1000):
+            t = time.perf_counter()
+            r = client.post("/predict", content=one, headers=headers)
+            latencies.append(time.perf_counter() - t)
+            assert r.status_code == 200
+        latencies.sort()
+        full = MEEHAN2020
+        rng = np.random.default_rng(1)
+        items = []
+        for angle, attack in zip(
+            rng.uniform(0, 0.5, 10_000), rng.uniform(0.002, 0.03, 10_000), strict=True
+        ):
+            item = orjson.loads(orjson.dumps(full))
+            item["contact"]["angle"] = float(angle)
+            item["operation"]["angle_of_attack"] = float(attack)
+            items.append(item)
+        body = orjson.dumps({"cases": items})
+        text = "preset,contact.angle,operation.angle_of_attack\n" + "".join(
+            f"meehan2020,{i['contact']['angle']!r},{i['operation']['angle_of_attack']!r}\n"
+            for i in items
+        )
+
+        def batch(content: bytes | str, kind: str) -> float:
+            times = []
+            for _ in range(12):
+                t = time.perf_counter()
+                r = client.post("/predict/batch", content=content, headers={"content-type": kind})
+                times.append(time.perf_counter() - t)
+                assert r.status_code == 200, r.text[:300]
+            return 10_000 / statistics.median(times[2:])
+
+        return {
+            "p50_ms": 1000 * latencies[len(latencies) // 2],
+            "p99_ms": 1000 * latencies[int(len(latencies) * 0.99)],
+            "batch_json": batch(body, "application/json"),
+            "batch_csv": batch(text, "text/csv"),
+            "body_mb": len(body) / 1e6,
+        }
 
 
 def main() -> None:

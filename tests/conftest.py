@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from collections.abc import AsyncIterator, Iterator
+from collections.abc import AsyncIterator, Callable, Iterator
 from typing import Any
 
 import httpx
@@ -87,6 +87,24 @@ def _data_dir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
         os.environ["SQUEAL_DATA_DIR"] = previous
     for cached in (get_settings, job_store, job_queue):
         cached.cache_clear()
+
+
+#: Sets a ``SQUEAL_*`` setting for one test: ``setting("max_job_steps", "1000")``.
+Setting = Callable[[str, str], None]
+
+
+@pytest.fixture
+def setting(monkeypatch: pytest.MonkeyPatch) -> Iterator[Setting]:
+    """Change settings for one test; the service re-reads them, and they are restored after."""
+    from service.settings import get_settings
+
+    def change(name: str, value: str) -> None:
+        monkeypatch.setenv(f"SQUEAL_{name.upper()}", value)
+        get_settings.cache_clear()
+
+    yield change
+    monkeypatch.undo()  # before the cache is cleared, so that it is re-read without them
+    get_settings.cache_clear()
 
 
 @pytest.fixture

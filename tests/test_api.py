@@ -12,6 +12,7 @@ from typing import Any
 import httpx
 import pytest
 
+from conftest import Setting
 from service.schemas import Prediction, Stability
 from service.settings import get_settings
 
@@ -299,29 +300,22 @@ async def test_batch_over_the_limit_is_413(client: httpx.AsyncClient) -> None:
     assert r.status_code == 413
 
 
-async def test_body_over_the_size_limit_is_413(
-    client: httpx.AsyncClient, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    monkeypatch.setenv("SQUEAL_MAX_BODY_BYTES", "2048")
-    get_settings.cache_clear()
-    try:
-        big = {"cases": [{"preset": "meehan2020"}] * 200}
-        r = await post(client, "/predict/batch", big)
-        assert r.status_code == 413
-        # Without Content-Length (chunked upload) the limit holds while streaming.
+async def test_body_over_the_size_limit_is_413(client: httpx.AsyncClient, setting: Setting) -> None:
+    setting("max_body_bytes", "2048")
+    big = {"cases": [{"preset": "meehan2020"}] * 200}
+    r = await post(client, "/predict/batch", big)
+    assert r.status_code == 413
+    # Without Content-Length (chunked upload) the limit holds while streaming.
 
-        async def chunks() -> AsyncIterator[bytes]:
-            data = json.dumps(big).encode()
-            for i in range(0, len(data), 512):
-                yield data[i : i + 512]
+    async def chunks() -> AsyncIterator[bytes]:
+        data = json.dumps(big).encode()
+        for i in range(0, len(data), 512):
+            yield data[i : i + 512]
 
-        r = await client.post(
-            "/predict/batch", content=chunks(), headers={"content-type": "application/json"}
-        )
-        assert r.status_code == 413
-    finally:
-        monkeypatch.delenv("SQUEAL_MAX_BODY_BYTES")
-        get_settings.cache_clear()
+    r = await client.post(
+        "/predict/batch", content=chunks(), headers={"content-type": "application/json"}
+    )
+    assert r.status_code == 413
 
 
 async def test_other_bad_requests(client: httpx.AsyncClient) -> None:
@@ -501,24 +495,19 @@ async def test_the_docs_load_nothing_from_another_host(client: httpx.AsyncClient
 
 
 async def test_a_body_that_does_not_arrive_in_time_is_408(
-    client: httpx.AsyncClient, monkeypatch: pytest.MonkeyPatch
+    client: httpx.AsyncClient, setting: Setting
 ) -> None:
     import asyncio
 
-    monkeypatch.setenv("SQUEAL_BODY_TIMEOUT", "0.2")
-    get_settings.cache_clear()
-    try:
+    setting("body_timeout", "0.2")
 
-        async def stalled() -> AsyncIterator[bytes]:
-            yield b'{"preset": '
-            await asyncio.sleep(1.0)  # a sender that stalls past the timeout
-            yield b'"meehan2020"}'
+    async def stalled() -> AsyncIterator[bytes]:
+        yield b'{"preset": '
+        await asyncio.sleep(1.0)  # a sender that stalls past the timeout
+        yield b'"meehan2020"}'
 
-        r = await client.post(
-            "/predict", content=stalled(), headers={"content-type": "application/json"}
-        )
-        assert r.status_code == 408 and r.headers["content-type"] == "application/problem+json"
-        assert "SQUEAL_BODY_TIMEOUT" in r.json()["detail"]
-    finally:
-        monkeypatch.delenv("SQUEAL_BODY_TIMEOUT")
-        get_settings.cache_clear()
+    r = await client.post(
+        "/predict", content=stalled(), headers={"content-type": "application/json"}
+    )
+    assert r.status_code == 408 and r.headers["content-type"] == "application/problem+json"
+    assert "SQUEAL_BODY_TIMEOUT" in r.json()["detail"]

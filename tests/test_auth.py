@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import httpx
 import pytest
 
-from service.settings import get_settings
+from conftest import Setting
 
 pytestmark = pytest.mark.anyio
 
@@ -15,12 +13,8 @@ CASE = {"preset": "meehan2020", "simulation": {"duration": 0.1}}
 
 
 @pytest.fixture
-def keys(monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
-    monkeypatch.setenv("SQUEAL_API_KEYS", "alpha-key, beta-key")
-    get_settings.cache_clear()
-    yield
-    monkeypatch.delenv("SQUEAL_API_KEYS")
-    get_settings.cache_clear()
+def keys(setting: Setting) -> None:
+    setting("api_keys", "alpha-key, beta-key")
 
 
 def _as(key: str, header: str = "bearer") -> dict[str, str]:

@@ -8,6 +8,7 @@ from typing import Any
 import httpx
 import pytest
 
+from conftest import Setting
 from service.jobs.store import job_store
 
 pytestmark = pytest.mark.anyio
@@ -61,9 +62,8 @@ async def test_nan_and_malformed(client: httpx.AsyncClient) -> None:
 
 
 async def test_a_run_beyond_the_step_budget_is_refused_before_any_job(
-    client: httpx.AsyncClient, monkeypatch: pytest.MonkeyPatch
+    client: httpx.AsyncClient, setting: Setting
 ) -> None:
-    from service.settings import get_settings
 
     before = job_store().list_jobs(1, 0)[1]
     # A stiff rail mode at 225 kHz for 60 s: about 1.4e9 steps, far past the default budget
@@ -81,35 +81,24 @@ async def test_a_run_beyond_the_step_budget_is_refused_before_any_job(
     assert "steps" in r.json()["detail"] and "at most" in r.json()["detail"]
     assert job_store().list_jobs(1, 0)[1] == before
     # Accepted under a budget that allows it.
-    monkeypatch.setenv("SQUEAL_MAX_JOB_STEPS", str(10**10))
-    get_settings.cache_clear()
-    try:
-        from service.simulation_request import prepare
+    setting("max_job_steps", str(10**10))
+    from service.simulation_request import prepare
 
-        assert prepare(json.dumps(body).encode())["simulation"]["duration"] == 60
-    finally:
-        monkeypatch.delenv("SQUEAL_MAX_JOB_STEPS")
-        get_settings.cache_clear()
+    assert prepare(json.dumps(body).encode())["simulation"]["duration"] == 60
 
 
 @pytest.mark.slow
 def test_a_job_past_its_wall_clock_budget_fails_with_a_code(
-    tmp_path: Any, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Any, setting: Setting
 ) -> None:
     from service.jobs.runner import execute
     from service.jobs.store import SqliteJobStore
-    from service.settings import get_settings
     from service.simulation_request import prepare
 
     store = SqliteJobStore(tmp_path / "jobs.db")
     job = store.create(prepare(b'{"preset": "meehan2020", "simulation": {"duration": 2}}'))
-    monkeypatch.setenv("SQUEAL_MAX_JOB_SECONDS", "0.001")
-    get_settings.cache_clear()
-    try:
-        execute(store, job.id)
-    finally:
-        monkeypatch.delenv("SQUEAL_MAX_JOB_SECONDS")
-        get_settings.cache_clear()
+    setting("max_job_seconds", "0.001")
+    execute(store, job.id)
     done = store.get(job.id)
     assert done is not None and done.status == "failed" and done.result is None
     assert done.error is not None
@@ -118,30 +107,21 @@ def test_a_job_past_its_wall_clock_budget_fails_with_a_code(
 
 
 async def test_a_full_queue_answers_429_with_retry_after(
-    client: httpx.AsyncClient, monkeypatch: pytest.MonkeyPatch
+    client: httpx.AsyncClient, setting: Setting
 ) -> None:
-    from service.settings import get_settings
 
     body = json.dumps({"preset": "meehan2020", "simulation": {"duration": 0.1}})
     headers = {"content-type": "application/json"}
     unfinished = job_store().unfinished()  # in process nothing runs them
-    monkeypatch.setenv("SQUEAL_MAX_QUEUED_JOBS", str(unfinished + 1))
-    get_settings.cache_clear()
-    try:
-        assert (await client.post("/simulate", content=body, headers=headers)).status_code == 202
-        r = await client.post("/simulate", content=body, headers=headers)
-        assert r.status_code == 429 and r.headers["retry-after"] == "10"
-        assert r.headers["content-type"] == "application/problem+json"
-        assert "SQUEAL_MAX_QUEUED_JOBS" in r.json()["detail"]
-    finally:
-        monkeypatch.delenv("SQUEAL_MAX_QUEUED_JOBS")
-        get_settings.cache_clear()
+    setting("max_queued_jobs", str(unfinished + 1))
+    assert (await client.post("/simulate", content=body, headers=headers)).status_code == 202
+    r = await client.post("/simulate", content=body, headers=headers)
+    assert r.status_code == 429 and r.headers["retry-after"] == "10"
+    assert r.headers["content-type"] == "application/problem+json"
+    assert "SQUEAL_MAX_QUEUED_JOBS" in r.json()["detail"]
 
 
-async def test_finished_jobs_expire(
-    client: httpx.AsyncClient, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    from service.settings import get_settings
+async def test_finished_jobs_expire(client: httpx.AsyncClient, setting: Setting) -> None:
 
     store = job_store()
     job = store.create({"case": {}, "simulation": {}})
@@ -155,18 +135,11 @@ async def test_finished_jobs_expire(
 
     expires = datetime.fromisoformat(shown["expires_at"]).timestamp()
     assert expires - finished.finished_at == pytest.approx(7 * 24 * 3600, abs=0.01)
-    monkeypatch.setenv("SQUEAL_JOB_RETENTION", "1e-6")
-    get_settings.cache_clear()
-    try:
-        body = json.dumps({"preset": "meehan2020", "simulation": {"duration": 0.1}})
-        r = await client.post(
-            "/simulate", content=body, headers={"content-type": "application/json"}
-        )
-        assert r.status_code == 202
-        assert (await client.get(f"/simulate/{job.id}")).status_code == 404
-    finally:
-        monkeypatch.delenv("SQUEAL_JOB_RETENTION")
-        get_settings.cache_clear()
+    setting("job_retention", "1e-6")
+    body = json.dumps({"preset": "meehan2020", "simulation": {"duration": 0.1}})
+    r = await client.post("/simulate", content=body, headers={"content-type": "application/json"})
+    assert r.status_code == 202
+    assert (await client.get(f"/simulate/{job.id}")).status_code == 404
 
 
 async def test_not_ready_without_workers(client: httpx.AsyncClient) -> None:
