@@ -21,18 +21,29 @@ from service.settings import get_settings
 OPEN_PATHS = frozenset({"/health", "/ready"})
 
 
-def owner_of(key: str) -> str:
+def _digest(key: bytes) -> bytes:
+    return hashlib.sha256(key).digest()
+
+
+def owner_of(key: bytes) -> str:
     """The identity recorded for a key's jobs."""
-    return hashlib.sha256(key.encode()).hexdigest()[:32]
+    return _digest(key).hex()[:32]
 
 
-def _presented(scope: Scope) -> str | None:
+def _presented(scope: Scope) -> bytes | None:
+    """The key as sent, raw bytes (any byte a client may put in a header)."""
     headers: dict[bytes, bytes] = dict(scope.get("headers") or [])
-    bearer = headers.get(b"authorization", b"").decode("latin-1")
-    if bearer.lower().startswith("bearer "):
+    bearer = headers.get(b"authorization", b"")
+    if bearer[:7].lower() == b"bearer ":
         return bearer[7:].strip()
     key = headers.get(b"x-api-key")
-    return key.decode("latin-1").strip() if key else None
+    return key.strip() if key else None
+
+
+def _known(key: bytes, keys: tuple[str, ...]) -> bool:
+    # Digests of equal length, every key compared: no early exit, no length to time.
+    presented = _digest(key)
+    return any([hmac.compare_digest(presented, _digest(k.encode())) for k in keys])
 
 
 class ApiKeys:
@@ -50,7 +61,7 @@ class ApiKeys:
         state["owner"] = None
         if keys and scope["path"] not in OPEN_PATHS:
             key = _presented(scope)
-            if key is None or not any(hmac.compare_digest(key, k) for k in keys):
+            if key is None or not _known(key, keys):
                 problem = ProblemError(
                     401,
                     "An API key is required: send it as 'Authorization: Bearer <key>' or "

@@ -145,8 +145,13 @@ def _own_data_directory(data_dir: Any) -> Any:
     from pathlib import Path
 
     path = Path(data_dir)
-    path.mkdir(parents=True, exist_ok=True)
-    handle = open(path / "squeal.lock", "a+")  # noqa: SIM115  # held until the server ends
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        handle = open(path / "squeal.lock", "a+")  # noqa: SIM115  # held until the server ends
+    except OSError as exc:
+        raise CliError(
+            f"cannot use the data directory {path}: {exc.strerror or exc}", SERVE_REFUSED
+        ) from None
     try:
         fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
@@ -186,6 +191,7 @@ def _listen(host: str, port: int) -> Any:
 
 def _simulate(args: argparse.Namespace) -> int:
     """Submit a case to a running service, wait for it, print the result."""
+    import os
     import time
 
     import httpx
@@ -198,11 +204,16 @@ def _simulate(args: argparse.Namespace) -> int:
             simulation[key] = value
     if simulation:
         case["simulation"] = simulation
+    api_key = args.api_key or os.environ.get("SQUEAL_API_KEY")
+    headers = {"Authorization": f"Bearer {api_key}"} if api_key else {}
     try:
-        with httpx.Client(base_url=args.url, timeout=30) as client:
+        with httpx.Client(base_url=args.url, timeout=30, headers=headers) as client:
             r = client.post("/simulate", json=case)
             if r.status_code != 202:
-                raise CliError(_problem_line(r))
+                # The case refused is bad input; a key refused, a full queue, a fault: the
+                # service could not take the job.
+                bad_case = r.status_code in (400, 404, 413, 415, 422)
+                raise CliError(_problem_line(r), BAD_INPUT if bad_case else UNREACHABLE)
             job = r.json()
             if args.no_wait:
                 print(job["id"])
@@ -267,6 +278,9 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--initial-velocity", type=float, help="[m/s]")
     simulate.add_argument("--sample-rate", type=float, help="[Hz]")
     simulate.add_argument("--max-points", type=int, help="history points")
+    simulate.add_argument(
+        "--api-key", help="the service's API key (default: the SQUEAL_API_KEY variable)"
+    )
     simulate.add_argument("--no-wait", action="store_true", help="print the job id and exit")
     simulate.add_argument("--history", action="store_true", help="include the history")
     simulate.add_argument("--timeout", type=float, default=600, help="seconds to wait")
@@ -275,12 +289,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    from pydantic import ValidationError
+
     try:
+        args = build_parser().parse_args(argv)  # the parser reads the settings' defaults
         code: int = args.func(args)
     except CliError as exc:
         print(f"squeal: {exc}", file=sys.stderr)
         return exc.status
+    except ValidationError as exc:  # a SQUEAL_* setting out of its range
+        first = exc.errors()[0]
+        name = "SQUEAL_" + ".".join(str(p) for p in first["loc"]).upper()
+        print(f"squeal: setting {name}: {first['msg']}", file=sys.stderr)
+        return BAD_INPUT
     return code
 
 

@@ -11,6 +11,7 @@ from pydantic import BaseModel
 from pydantic.json_schema import models_json_schema
 
 from domain.parameters import PRESET_DESCRIPTIONS, PRESETS
+from service.auth import OPEN_PATHS
 from service.problems import PROBLEM_JSON, status_title
 from service.schemas import BatchRequest, Case, Problem, SimulationRequest
 
@@ -66,13 +67,25 @@ def problem_responses(*codes: int) -> dict[int | str, dict[str, Any]]:
 def _problems_everywhere(spec: dict[str, Any]) -> None:
     """Every 4xx/5xx answer as the Problem the service sends (FastAPI declares the 422 of
     operations with parameters as its own HTTPValidationError, which is never sent)."""
-    for operations in spec.get("paths", {}).values():
+    for path, operations in spec.get("paths", {}).items():
         for operation in operations.values():
-            for code, response in operation.get("responses", {}).items():
+            responses = operation.setdefault("responses", {})
+            if path not in OPEN_PATHS:
+                # API keys are optional: with SQUEAL_API_KEYS set, these need one.
+                responses.setdefault("401", {})
+                operation["security"] = [{}, {"bearer": []}, {"apiKey": []}]
+            if "requestBody" in operation:
+                responses.setdefault("408", {})
+            for code, response in responses.items():
                 if str(code)[0] in "45":
                     response["content"] = _PROBLEM
                     response["description"] = status_title(int(code))
-    schemas = spec.get("components", {}).get("schemas", {})
+    components = spec.setdefault("components", {})
+    components["securitySchemes"] = {
+        "bearer": {"type": "http", "scheme": "bearer", "description": "A SQUEAL_API_KEYS key."},
+        "apiKey": {"type": "apiKey", "in": "header", "name": "X-API-Key"},
+    }
+    schemas = components.get("schemas", {})
     for unused in ("HTTPValidationError", "ValidationError"):
         schemas.pop(unused, None)
 

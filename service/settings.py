@@ -32,7 +32,11 @@ class Settings(BaseSettings):
         "request whose estimate exceeds it is refused at submission.",
     )
     max_job_seconds: float = Field(
-        default=600.0, gt=0, description="Wall time one simulation job may take [s]."
+        default=600.0,
+        gt=0,
+        le=86_400,
+        allow_inf_nan=False,
+        description="Wall time one simulation job may take [s], at most a day.",
     )
     max_queued_jobs: int = Field(
         default=10_000,
@@ -42,7 +46,10 @@ class Settings(BaseSettings):
     job_retention: float = Field(
         default=7 * 24 * 3600.0,
         gt=0,
-        description="How long a finished job and its result are kept [s] (default 7 days).",
+        le=100 * 365 * 86_400,
+        allow_inf_nan=False,
+        description="How long a finished job and its result are kept [s] (default 7 days, "
+        "at most 100 years).",
     )
     api_keys: str | None = Field(
         default=None,
@@ -50,10 +57,18 @@ class Settings(BaseSettings):
         "endpoint but /health and /ready needs one, and a caller sees only its own jobs.",
     )
     body_timeout: float = Field(
-        default=60.0, gt=0, description="Time a request body may take to arrive [s] (408)."
+        default=60.0,
+        gt=0,
+        le=3600,
+        allow_inf_nan=False,
+        description="Time a request body may take to arrive [s] (408).",
     )
     keep_alive_timeout: float = Field(
-        default=5.0, gt=0, description="Time an idle keep-alive connection is held [s]."
+        default=5.0,
+        gt=0,
+        le=3600,
+        allow_inf_nan=False,
+        description="Time an idle keep-alive connection is held [s].",
     )
     workers: int = Field(
         default_factory=lambda: os.cpu_count() or 1, ge=1, description="Simulation workers."

@@ -55,3 +55,12 @@ async def test_a_caller_sees_only_its_own_jobs(client: httpx.AsyncClient, keys: 
     mine = (await client.get("/simulate", headers=alpha)).json()
     assert job["id"] in [j["id"] for j in mine["jobs"]]
     assert (await client.delete(f"/simulate/{job['id']}", headers=alpha)).status_code == 202
+
+
+async def test_a_key_of_any_bytes_is_refused_not_a_500(
+    client: httpx.AsyncClient, keys: None
+) -> None:
+    for headers in ({"x-api-key": "é"}, {"authorization": "Bearer \xe9\xff"}):
+        encoded = {k: v.encode("latin-1") for k, v in headers.items()}
+        r = await client.get("/presets", headers=encoded)
+        assert r.status_code == 401, r.text

@@ -112,3 +112,26 @@ def test_the_listening_socket_gets_tcp_nodelay_connections() -> None:
         assert sock.proto == socket.IPPROTO_TCP
     finally:
         sock.close()
+
+
+def test_settings_out_of_range_and_unusable_data_directories_are_one_line(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from service.settings import get_settings
+
+    monkeypatch.setenv("SQUEAL_JOB_RETENTION", "inf")
+    get_settings.cache_clear()
+    try:
+        assert main(["serve", "--port", "0"]) == 2
+        assert "SQUEAL_JOB_RETENTION" in _one_line(capsys.readouterr().err)
+    finally:
+        monkeypatch.delenv("SQUEAL_JOB_RETENTION")
+        get_settings.cache_clear()
+    monkeypatch.setenv("SQUEAL_DATA_DIR", "/proc/no/such/dir")
+    get_settings.cache_clear()
+    try:
+        assert main(["serve", "--port", "0"]) == 4
+        assert "cannot use the data directory" in _one_line(capsys.readouterr().err)
+    finally:
+        monkeypatch.delenv("SQUEAL_DATA_DIR")
+        get_settings.cache_clear()

@@ -22,6 +22,9 @@ JUSTIFIED = (
     # duration × sample_rate beyond 2,000,000 samples, a rate below 8 per wheel period, a run
     # past the step budget: they relate fields (and the case's mode frequencies).
     ("POST /simulate", "ST202", re.compile(r"simulation\.(sample_rate|duration)")),
+    # Angles of exactly π/2, valid for the analytical model, divide the creepage (6) by zero:
+    # the case schema is shared with /predict, where they stand.
+    ("POST /simulate", "ST202", re.compile(r"needs a (contact|mode) angle below")),
     # A CSV body is a string to the schema; its header names the fields.
     ("POST /predict/batch", "ST202", re.compile(r"Content-Type: text/csv")),
     # DELETE /simulate/{id} cancels a job; the job stays, cancelled, until it expires.
@@ -66,7 +69,8 @@ def test_schemathesis_finds_nothing_unjustified(tmp_path: Path) -> None:
     finally:
         server.stop()
     report = run.stdout + run.stderr
-    assert "API Operations" in report, report[-3000:]
+    # 0 without failures, 1 with some (read below); anything else is schemathesis failing.
+    assert run.returncode in (0, 1) and "API Operations" in report, report[-3000:]
     unjustified = [
         (operation, code)
         for operation, code, body in _failures(report)
