@@ -64,7 +64,7 @@ def test_schemathesis_finds_nothing_unjustified(tmp_path: Path) -> None:
             capture_output=True,
             text=True,
             timeout=300,
-            cwd=ROOT,
+            cwd=tmp_path,  # schemathesis keeps its cache in the working directory
         )
     finally:
         server.stop()
