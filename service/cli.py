@@ -55,6 +55,8 @@ def read_case(args: argparse.Namespace) -> dict[str, Any]:
     """The case from the file, else stdin (only with ``-``, or when neither a file nor
     ``--preset`` nor ``--set`` says what the case is), then ``--preset`` and ``--set``."""
     from_stdin = args.file == "-" or (args.file is None and not args.preset and not args.set)
+    if from_stdin and args.file is None and sys.stdin.isatty():
+        raise CliError("no case: give a case file, '-' for stdin, --preset or --set")
     where = "stdin" if from_stdin else args.file
     try:
         if from_stdin:

@@ -135,3 +135,18 @@ def test_settings_out_of_range_and_unusable_data_directories_are_one_line(
     finally:
         monkeypatch.delenv("SQUEAL_DATA_DIR")
         get_settings.cache_clear()
+
+
+def test_no_case_on_a_terminal_says_so_instead_of_waiting(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+        def read(self, *args: object) -> str:
+            raise AssertionError("a terminal was read")
+
+    monkeypatch.setattr("sys.stdin", Terminal())
+    assert main(["predict"]) == 2
+    assert "no case" in _one_line(capsys.readouterr().err)

@@ -148,3 +148,13 @@ async def test_not_ready_without_workers(client: httpx.AsyncClient) -> None:
     r = await client.get("/ready")
     assert r.status_code == 503 and r.headers["retry-after"] == "1"
     assert r.headers["content-type"] == "application/problem+json"
+
+
+async def test_an_expired_job_is_gone_at_once(client: httpx.AsyncClient, setting: Setting) -> None:
+    store = job_store()
+    job = store.create({"case": {}, "simulation": {}})
+    problem = {"type": "about:blank", "title": "t", "status": 422, "detail": "d", "code": "x"}
+    store.fail(job.id, problem)
+    assert (await client.get(f"/simulate/{job.id}")).status_code == 200
+    setting("job_retention", "1e-6")  # no submission since: the row is still in the store
+    assert (await client.get(f"/simulate/{job.id}")).status_code == 404

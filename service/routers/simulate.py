@@ -59,8 +59,14 @@ def _owner(request: Request) -> str | None:
 
 def _get(job_id: str, owner: str | None) -> Job:
     job = job_store().get(job_id)
-    # Another caller's job is as absent as one that never was.
-    if job is None or (owner is not None and job.owner != owner):
+    # Another caller's job is as absent as one that never was, and so is an expired one
+    # (deleted at the next submission or start).
+    expired = (
+        job is not None
+        and job.finished_at is not None
+        and job.finished_at + get_settings().job_retention < time.time()
+    )
+    if job is None or expired or (owner is not None and job.owner != owner):
         raise ProblemError(404, f"No simulation job {job_id!r}.")
     return job
 
