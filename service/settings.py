@@ -5,9 +5,21 @@ from __future__ import annotations
 import os
 from functools import cache
 from pathlib import Path
+from typing import Any
 
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+def _duration(default: float, most: float, description: str) -> Any:
+    """A time setting [s]: finite, positive, at most ``most``."""
+    return Field(
+        default=default,
+        gt=0,
+        le=most,
+        allow_inf_nan=False,
+        description=f"{description} [s], in (0, {most:g}] s.",
+    )
 
 
 class Settings(BaseSettings):
@@ -31,45 +43,22 @@ class Settings(BaseSettings):
         description="Step attempts one simulation job may take (about 50–100 s of a core); a "
         "request whose estimate exceeds it is refused at submission.",
     )
-    max_job_seconds: float = Field(
-        default=600.0,
-        gt=0,
-        le=86_400,
-        allow_inf_nan=False,
-        description="Wall time one simulation job may take [s], at most a day.",
-    )
+    max_job_seconds: float = _duration(600.0, 86_400, "Wall time one simulation job may take")
     max_queued_jobs: int = Field(
         default=10_000,
         ge=1,
         description="Jobs queued or running at once; a submission beyond answers 429.",
     )
-    job_retention: float = Field(
-        default=7 * 24 * 3600.0,
-        gt=0,
-        le=100 * 365 * 86_400,
-        allow_inf_nan=False,
-        description="How long a finished job and its result are kept [s] (default 7 days, "
-        "at most 100 years).",
+    job_retention: float = _duration(
+        7 * 86_400.0, 100 * 365 * 86_400, "How long a finished job and its result are kept"
     )
     api_keys: str | None = Field(
         default=None,
         description="Comma-separated API keys; absent: the service is open. With keys every "
         "endpoint but /health and /ready needs one, and a caller sees only its own jobs.",
     )
-    body_timeout: float = Field(
-        default=60.0,
-        gt=0,
-        le=3600,
-        allow_inf_nan=False,
-        description="Time a request body may take to arrive [s] (408).",
-    )
-    keep_alive_timeout: float = Field(
-        default=5.0,
-        gt=0,
-        le=3600,
-        allow_inf_nan=False,
-        description="Time an idle keep-alive connection is held [s].",
-    )
+    body_timeout: float = _duration(60.0, 3600, "Time a request body may take to arrive (408)")
+    keep_alive_timeout: float = _duration(5.0, 3600, "Time an idle keep-alive connection is held")
     workers: int = Field(
         default_factory=lambda: os.cpu_count() or 1, ge=1, description="Simulation workers."
     )

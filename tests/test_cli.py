@@ -7,6 +7,7 @@ import json
 
 import pytest
 
+from conftest import Setting
 from service.cli import apply_overrides, main
 
 
@@ -115,26 +116,15 @@ def test_the_listening_socket_gets_tcp_nodelay_connections() -> None:
 
 
 def test_settings_out_of_range_and_unusable_data_directories_are_one_line(
-    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+    capsys: pytest.CaptureFixture[str], setting: Setting
 ) -> None:
-    from service.settings import get_settings
-
-    monkeypatch.setenv("SQUEAL_JOB_RETENTION", "inf")
-    get_settings.cache_clear()
-    try:
-        assert main(["serve", "--port", "0"]) == 2
-        assert "SQUEAL_JOB_RETENTION" in _one_line(capsys.readouterr().err)
-    finally:
-        monkeypatch.delenv("SQUEAL_JOB_RETENTION")
-        get_settings.cache_clear()
-    monkeypatch.setenv("SQUEAL_DATA_DIR", "/proc/no/such/dir")
-    get_settings.cache_clear()
-    try:
-        assert main(["serve", "--port", "0"]) == 4
-        assert "cannot use the data directory" in _one_line(capsys.readouterr().err)
-    finally:
-        monkeypatch.delenv("SQUEAL_DATA_DIR")
-        get_settings.cache_clear()
+    setting("job_retention", "inf")
+    assert main(["serve", "--port", "0"]) == 2
+    assert "SQUEAL_JOB_RETENTION" in _one_line(capsys.readouterr().err)
+    setting("job_retention", "60")
+    setting("data_dir", "/proc/no/such/dir")
+    assert main(["serve", "--port", "0"]) == 4
+    assert "cannot use the data directory" in _one_line(capsys.readouterr().err)
 
 
 def test_no_case_on_a_terminal_says_so_instead_of_waiting(
