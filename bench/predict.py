@@ -99,7 +99,10 @@ def free_port() -> int:
 
 @contextmanager
 def serving() -> Iterator[int]:
-    """A real `squeal serve` on a free loopback port, answering /health; yields the port."""
+    """A real `squeal serve` on a free loopback port, once ready; yields the port.
+
+    Ready, not merely up: workers compiling the simulation kernel on a fresh checkout (about
+    20 s of both cores) would otherwise share the machine with the figures measured here."""
     port = free_port()
     server = subprocess.Popen(
         [
@@ -115,15 +118,15 @@ def serving() -> Iterator[int]:
         cwd=ROOT,
     )
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 180
         while True:
             try:
-                if httpx.get(f"http://127.0.0.1:{port}/health", timeout=1).status_code == 200:
+                if httpx.get(f"http://127.0.0.1:{port}/ready", timeout=1).status_code == 200:
                     break
             except httpx.TransportError:
                 pass
             if time.monotonic() > deadline:
-                raise RuntimeError("the service did not start")
+                raise RuntimeError("the service did not become ready")
             time.sleep(0.1)
         yield port
     finally:

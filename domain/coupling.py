@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from enum import IntEnum
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from domain.arrays import Array, CodeArray, ComplexArray, floats
 
@@ -197,6 +197,18 @@ class ModalCoupling:
     forcing_factor: ComplexArray
     system_modal_damping: Array
     system_modal_damping_pair: Array
+
+    def statically_divergent(self) -> NDArray[np.bool_]:
+        """Cases whose structure diverges statically instead of vibrating.
+
+        The friction-coupled contact stiffness k_H f of (12) is negative for f < 0; where it
+        outweighs the wheel stiffness (ω_w² ≤ 0), or a real eigenvalue λ_i ≤ 0, a mode creeps
+        away without oscillating. (17)–(24) assume oscillating modes, so such a case has no
+        squeal prediction. With realistic stiffnesses |k_H f| is a few percent of k_w.
+        """
+        real_non_positive = (self.discriminant >= 0) & (self.eigenvalues.real.min(axis=-1) <= 0)
+        divergent: NDArray[np.bool_] = (self.wheel_frequency_squared <= 0) | real_non_positive
+        return divergent
 
     @property
     def right(self) -> ComplexArray:

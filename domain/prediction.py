@@ -240,6 +240,30 @@ class SquealPrediction:
     reverse_sliding_limit: Array
     linearisation: Linearisation
 
+    def computed(self) -> NDArray[np.bool_]:
+        """Cases with a prediction: a structure that vibrates rather than diverges
+        (:meth:`domain.coupling.ModalCoupling.statically_divergent`) and every always-defined
+        output finite (the nullable ones aside).
+
+        Inputs inside physical ranges can still combine to a divergent structure, an overflow
+        or a singular system; such a case has no prediction, and a caller must not read one.
+        """
+        lin = self.linearisation
+        required = (
+            self.frequency,
+            self.growth_rate,
+            self.modal_damping,
+            self.reverse_sliding_limit,
+            lin.friction,
+            lin.nominal_creepage,
+            lin.slip_slope,
+            lin.sliding_slope,
+        )
+        finite: NDArray[np.bool_] = ~self.linearisation.modes.statically_divergent()
+        for a in required:
+            finite &= np.isfinite(a)
+        return finite
+
 
 def predict(case: CaseBatch, workers: int | None = None) -> SquealPrediction:
     """Predict squeal occurrence, amplitude and SPL for every case of a batch.

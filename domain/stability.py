@@ -54,6 +54,39 @@ class StabilityAnalysis:
     optimum: coupling.OptimumAngles
     max_stiffness_coupling_damping: Array
 
+    def computed(self) -> NDArray[np.bool_]:
+        """Cases with an analysis: a structure that vibrates rather than diverges
+        (:meth:`domain.coupling.ModalCoupling.statically_divergent`) and every always-defined
+        output finite (f_np and the amplification optimum, which may be infinite or absent,
+        aside)."""
+        lin, m = self.linearisation, self.linearisation.modes
+        per_case = (
+            lin.friction,
+            m.discriminant,
+            m.coupling_factor,
+            self.wheel_frequency,
+            self.rail_frequency,
+            self.optimum.decay_angle,
+            self.optimum.decay_factor,
+            self.max_stiffness_coupling_damping,
+        )
+        per_mode = (
+            m.frequency,
+            m.modal_mass.real,
+            m.system_modal_damping,
+            m.forcing_factor.real,
+            lin.effective_damping,
+            lin.growth_rates,
+            self.exact.growth_rates,
+            self.exact.frequencies,
+        )
+        finite: NDArray[np.bool_] = ~m.statically_divergent()
+        for a in per_case:
+            finite &= np.isfinite(a)
+        for a in per_mode:
+            finite &= np.isfinite(a).all(axis=-1)
+        return finite
+
 
 def stability_analysis(batch: CaseBatch) -> StabilityAnalysis:
     """Closed-form and exact stability of every case of a batch.
@@ -85,7 +118,8 @@ def stability_analysis(batch: CaseBatch) -> StabilityAnalysis:
     """
     lin = linearise(batch)
     m = lin.modes
-    ww, wr = np.sqrt(m.wheel_frequency_squared), np.sqrt(m.rail_frequency_squared)
+    with np.errstate(invalid="ignore"):  # a divergent wheel has no frequency (computed())
+        ww, wr = np.sqrt(m.wheel_frequency_squared), np.sqrt(m.rail_frequency_squared)
     return StabilityAnalysis(
         linearisation=lin,
         coupling_effect=coupling.coupling_effect(m.coupling_factor),

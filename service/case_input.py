@@ -11,8 +11,9 @@ request all become a :class:`domain.batch.CaseBatch` through the same three step
 
 JSON (and CSV rows) are decoded by msgspec first, into structs that carry the pydantic models'
 fields, bounds and validators (:mod:`service.struct_models`); whenever that decoder refuses a
-body, the pydantic models decide, and their error messages are the service's contract. Past
-decoding the two paths share every step.
+body, its shape and then the pydantic models decide, in bounded time
+(:mod:`service.body_validation`), and the models' error messages are the service's contract.
+Past decoding the two paths share every step.
 """
 
 from __future__ import annotations
@@ -32,7 +33,8 @@ from pydantic import BaseModel, TypeAdapter, ValidationError
 
 from domain.batch import CASE_LAYOUT, DEFAULTED_FIELDS, CaseBatch, sliding_direction
 from domain.parameters import PRESETS
-from service.problems import ProblemError, from_validation_errors
+from service.body_validation import BodyValidator, raw_cases, validated, validated_json
+from service.problems import MAX_REPORTED_ERRORS, ProblemError, from_validation_errors
 from service.schemas import BatchRequest, Case
 from service.struct_models import struct_for
 
@@ -331,10 +333,6 @@ def _missing(
 # ------------------------------------------------------------------ build
 
 
-class IrregularInputError(Exception):
-    """The fast path declines a body; the pydantic models decide."""
-
-
 def build_batch(merged: MergedCases) -> CaseBatch:
     """The domain's batch arrays of merged cases (an absent defaulted leaf is NaN)."""
     arrays: dict[str, Any] = {}
@@ -364,10 +362,9 @@ def _fast_batch(items: Sequence[Any], prefix: str) -> CaseBatch:
 # ------------------------------------------------------------------ entry points
 
 _CASE_ADAPTER: TypeAdapter[Case] = TypeAdapter(Case)
-_BATCH_ADAPTER: TypeAdapter[BatchRequest] = TypeAdapter(BatchRequest)
-_CASE_DECODER = msgspec.json.Decoder(struct_for(Case))
+_CASE = BodyValidator(Case)
 _BATCH_DECODER = msgspec.json.Decoder(struct_for(BatchRequest))
-_CASE_LIST: Any = list[struct_for(Case)]  # type: ignore[misc]
+_CASE_LIST: Any = list[_CASE.struct]  # type: ignore[name-defined]
 
 
 def check_count(n: int, limit: int) -> None:
@@ -389,33 +386,23 @@ def _validated(parse: Any, body: Any) -> Any:
         raise from_validation_errors(exc.errors()) from None
 
 
-def _fast(decode: Any, body: Any) -> Any:
-    """msgspec's decoding, or :class:`IrregularInputError` where it refuses the body."""
-    try:
-        return decode(body)
-    except (msgspec.DecodeError, msgspec.ValidationError):
-        raise IrregularInputError from None
-
-
 def case_from_json(body: bytes) -> CaseBatch:
     """One case body to the domain's batch of one."""
-    try:
-        return _fast_batch([_fast(_CASE_DECODER.decode, body)], "")
-    except IrregularInputError:
-        case = _validated(_CASE_ADAPTER.validate_json, body)
-        return build_batch(_from_objects([case], ""))
+    return _fast_batch([validated_json(_CASE, body)], "")
 
 
 def batch_from_json(body: bytes, limit: int) -> CaseBatch:
     """A batch body ``{"cases": [...]}`` to the domain's batch."""
     try:
-        cases = _fast(_BATCH_DECODER.decode, body).cases
-        check_count(len(cases), limit)
-        return _fast_batch(cases, "cases.")
-    except IrregularInputError:
-        cases = _validated(_BATCH_ADAPTER.validate_json, body).cases
-        check_count(len(cases), limit)
-        return build_batch(_from_objects(cases, "cases."))
+        cases = _BATCH_DECODER.decode(body).cases
+    except (msgspec.DecodeError, RecursionError):  # msgspec.ValidationError included
+        # Counted before any case is validated: a million bad cases cost a 413, not a
+        # million errors.
+        raws = raw_cases(body)
+        check_count(len(raws), limit)
+        cases = validated(_CASE, raws, "cases")
+    check_count(len(cases), limit)
+    return _fast_batch(cases, "cases.")
 
 
 def batch_from_csv(body: bytes, limit: int) -> CaseBatch:
@@ -423,14 +410,10 @@ def batch_from_csv(body: bytes, limit: int) -> CaseBatch:
     rows = csv_rows(body)
     check_count(len(rows), limit)
     try:
-        return _fast_batch(_fast(_convert_rows, rows), "cases.")
-    except IrregularInputError:
-        cases = _validated(_BATCH_ADAPTER.validate_python, {"cases": rows}).cases
-        return build_batch(_from_objects(cases, "cases."))
-
-
-def _convert_rows(rows: list[dict[str, Any]]) -> Any:
-    return msgspec.convert(rows, _CASE_LIST)
+        cases = msgspec.convert(rows, _CASE_LIST)
+    except msgspec.ValidationError:
+        cases = validated(_CASE, rows, "cases", python=True)
+    return _fast_batch(cases, "cases.")
 
 
 def batch_from_cases(cases: Sequence[Case], prefix: str = "cases.") -> CaseBatch:
@@ -494,11 +477,37 @@ def csv_rows(body: bytes) -> list[dict[str, Any]]:
         ) from None
 
 
-def _rows(reader: Any) -> list[dict[str, Any]]:
+#: The columns a CSV body may have: the preset and every leaf of a case.
+CSV_COLUMNS = frozenset({"preset", *LEAVES})
+
+
+def _header(reader: Any) -> list[str]:
+    """The header row, refused before any row is read if a column is not a case field or
+    comes twice (so every row is bounded by the schema's leaves)."""
     try:
         header = [h.strip() for h in next(reader)]
     except StopIteration:
         raise ProblemError(400, "The CSV body has no header row.") from None
+    unknown = [h for h in header if h not in CSV_COLUMNS]
+    if unknown:
+        message = "not a case field (columns are dotted case fields, such as wheel.mass)"
+        raise ProblemError(
+            422,
+            f"CSV column {unknown[0]!r} is {message}.",
+            [
+                {"field": h, "message": message, "type": "extra_forbidden"}
+                for h in unknown[:MAX_REPORTED_ERRORS]
+            ],
+        )
+    twice = sorted({h for h in header if header.count(h) > 1})
+    if twice:
+        raise ProblemError(400, f"CSV column {twice[0]!r} comes twice in the header.")
+    return header
+
+
+def _rows(reader: Any) -> list[dict[str, Any]]:
+    header = _header(reader)
+    paths = [column.split(".") for column in header]
     rows: list[dict[str, Any]] = []
     for line, row in enumerate(reader, start=2):
         if not any(cell.strip() for cell in row):
@@ -508,18 +517,13 @@ def _rows(reader: Any) -> list[dict[str, Any]]:
                 400, f"CSV line {line} has {len(row)} cells; the header has {len(header)}."
             )
         nested: dict[str, Any] = {}
-        for column, cell in zip(header, row, strict=True):
+        for column, path, cell in zip(header, paths, row, strict=True):
             cell = cell.strip()
             if not cell:
                 continue
             node = nested
-            *heads, leaf = column.split(".")
-            for h in heads:
-                node = node.setdefault(h, {})
-                if not isinstance(node, dict):
-                    raise ProblemError(400, f"CSV column {column!r} clashes with another.")
-            if leaf in node:
-                raise ProblemError(400, f"CSV column {column!r} clashes with another.")
-            node[leaf] = _csv_value(column, cell)
+            for head in path[:-1]:
+                node = node.setdefault(head, {})
+            node[path[-1]] = _csv_value(column, cell)
         rows.append(nested)
     return rows

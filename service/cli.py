@@ -105,9 +105,9 @@ def _serve(args: argparse.Namespace) -> int:
 
     import uvicorn
 
+    from service.http_server import http_protocol
     from service.jobs import readiness
     from service.jobs.huey_app import job_queue, recover
-    from service.jobs.worker_process import run_consumer
 
     settings = get_settings()
     workers = args.workers or settings.workers
@@ -120,7 +120,7 @@ def _serve(args: argparse.Namespace) -> int:
     if requeued:
         print(f"squeal: {requeued} queued or interrupted job(s) queued again", file=sys.stderr)
     consumer = multiprocessing.get_context("fork").Process(
-        target=run_consumer, args=(job_queue().huey, workers), name="squeal-workers"
+        target=_workers, args=(job_queue().huey, workers, sock), name="squeal-workers"
     )
     consumer.start()
     try:
@@ -128,6 +128,7 @@ def _serve(args: argparse.Namespace) -> int:
             "service.main:app",
             log_level=args.log_level,
             timeout_keep_alive=math.ceil(settings.keep_alive_timeout),
+            http=http_protocol(settings.header_timeout),
         )
         uvicorn.Server(config).run(sockets=[sock])
     finally:
@@ -137,6 +138,15 @@ def _serve(args: argparse.Namespace) -> int:
             consumer.kill()
         lock.close()
     return 0
+
+
+def _workers(huey: Any, workers: int, listening: Any) -> None:
+    """The consumer's process: without the API's socket, which a worker holding it would keep
+    bound (and accepting into a queue nobody reads) after the API had ended."""
+    from service.jobs.worker_process import run_consumer
+
+    listening.close()
+    run_consumer(huey, workers)
 
 
 def _own_data_directory(data_dir: Any) -> Any:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Iterable, Sequence
 from http import HTTPStatus
 from typing import Any
@@ -14,6 +13,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import Response
 from pydantic import ValidationError
 from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import Match
 
 PROBLEM_JSON = "application/problem+json"
 #: The service's own titles; any other status has its HTTP reason phrase.
@@ -107,10 +107,16 @@ def _message(field: str, error: Any) -> str:
         return f"{error.get('msg', '')}; allowed {allowed}{shown}"
     if isinstance(value, bool):
         return f"{error.get('msg', '')}; allowed {allowed}{shown}"
-    if unit == "rad" and math.isfinite(number):
+    if not math.isfinite(number):  # NaN, ±Infinity, or a number beyond floats
+        return f"not a finite number; allowed {allowed}{shown}"
+    if unit == "rad":
         degrees = math.degrees(number)
         return f"angles are in radians: {number:g} rad is {degrees:.1f}°, outside {allowed} rad"
     return f"{number:g}{shown} is outside the allowed {allowed}{shown}"
+
+
+#: Errors listed in one problem; validation stops once it has found this many.
+MAX_REPORTED_ERRORS = 50
 
 
 def from_validation_errors(errors: Sequence[Any], prefix: Sequence[Any] = ()) -> ProblemError:
@@ -125,19 +131,22 @@ def from_validation_errors(errors: Sequence[Any], prefix: Sequence[Any] = ()) ->
         msg = next(i["message"] for i in items if i["type"] in ("json_invalid", "json_type"))
         return ProblemError(400, f"The body is not valid JSON: {msg}")
     first = items[0] if items else {"field": "(body)", "message": "invalid"}
-    return ProblemError(422, f"{first['field']}: {first['message']}", items[:50])
+    return ProblemError(422, f"{first['field']}: {first['message']}", items[:MAX_REPORTED_ERRORS])
+
+
+_METHODS = ("DELETE", "GET", "HEAD", "OPTIONS", "PATCH", "POST", "PUT")
 
 
 def _allowed(app: FastAPI, request: Request) -> str:
-    """The methods the OpenAPI document gives the request's path (routes of one path are
-    separate routes here, so no single one knows them all)."""
-    path = request.url.path
-    methods: set[str] = set()
-    for template, operations in app.openapi().get("paths", {}).items():
-        pattern = re.sub(r"\\{[^/]+?\\}", "[^/]+", re.escape(template))
-        if re.fullmatch(pattern, path):
-            methods |= {m.upper() for m in operations}
-    return ", ".join(sorted(methods))
+    """The methods some route of the request's path answers: each asked of the router as
+    Starlette matches a request (routes of one path are separate routes, so no single one
+    knows them all)."""
+    allowed = []
+    for method in _METHODS:
+        scope = {**request.scope, "method": method}
+        if any(route.matches(scope)[0] is Match.FULL for route in app.router.routes):
+            allowed.append(method)
+    return ", ".join(allowed)
 
 
 def install(app: FastAPI) -> None:

@@ -19,6 +19,7 @@ from pydantic import BaseModel
 from domain.coupling import Regime
 from domain.prediction import SCOPE_WARNING_TEXT, ScopeWarning, SquealPrediction
 from domain.stability import StabilityAnalysis
+from service.problems import MAX_REPORTED_ERRORS, ProblemError
 from service.schemas import (
     AMPLITUDE_STATUS_LABELS,
     EFFECT_LABELS,
@@ -31,6 +32,37 @@ from service.schemas import (
     Stability,
 )
 from service.struct_models import struct_for
+
+_NOT_COMPUTED = (
+    "the model has no finite answer for this case: its parameters are each inside their "
+    "ranges but together overflow or make the linear system singular; check their units and "
+    "magnitudes"
+)
+_DIVERGENT = (
+    "the structure diverges statically instead of vibrating: the contact's friction-coupled "
+    "stiffness k_H·f (negative here) outweighs the wheel stiffness, so a mode has no "
+    "frequency and the squeal model does not apply; check wheel.stiffness and "
+    "contact.stiffness (a real wheel is about 100 times stiffer than |k_H·f|)"
+)
+
+
+def require_computed(result: SquealPrediction | StabilityAnalysis, prefix: str) -> None:
+    """422 naming every case (the first :data:`MAX_REPORTED_ERRORS`) the model could not
+    compute, with the reason: an answer with a non-finite number where the schema promises
+    one, or a prediction for a structure that does not vibrate, is never sent."""
+    failed = np.flatnonzero(~result.computed()).tolist()
+    if not failed:
+        return
+    divergent = result.linearisation.modes.statically_divergent()
+    errors = [
+        {
+            "field": f"{prefix}{i}" if prefix else "(body)",
+            "message": _DIVERGENT if divergent[i] else _NOT_COMPUTED,
+            "type": "statically_divergent" if divergent[i] else "not_computed",
+        }
+        for i in failed[:MAX_REPORTED_ERRORS]
+    ]
+    raise ProblemError(422, f"{errors[0]['field']}: {errors[0]['message']}.", errors)
 
 
 def _nullable(a: np.ndarray[Any, Any]) -> list[float | None]:

@@ -49,6 +49,12 @@ class Settings(BaseSettings):
         ge=1,
         description="Jobs queued or running at once; a submission beyond answers 429.",
     )
+    max_queued_jobs_per_caller: int = Field(
+        default=1_000,
+        ge=1,
+        description="Jobs one API key may have queued or running at once (with API keys "
+        "only); a submission beyond answers 429.",
+    )
     job_retention: float = _duration(
         7 * 86_400.0, 100 * 365 * 86_400, "How long a finished job and its result are kept"
     )
@@ -59,6 +65,9 @@ class Settings(BaseSettings):
     )
     body_timeout: float = _duration(60.0, 3600, "Time a request body may take to arrive (408)")
     keep_alive_timeout: float = _duration(5.0, 3600, "Time an idle keep-alive connection is held")
+    header_timeout: float = _duration(
+        10.0, 3600, "Time a request's line and headers may take to arrive (connection closed)"
+    )
     workers: int = Field(
         default_factory=lambda: os.cpu_count() or 1, ge=1, description="Simulation workers."
     )

@@ -15,9 +15,12 @@ from domain.simulation import (
     run_sample_rate,
 )
 from service import case_input
+from service.body_validation import BodyValidator, validated_json
 from service.problems import ProblemError, from_validation_errors
 from service.schemas import Case, SimulationRequest, SimulationSettings
 from service.settings import get_settings
+
+_REQUEST = BodyValidator(SimulationRequest)
 
 
 def _problem(error: SimulationInputError) -> ProblemError:
@@ -36,9 +39,11 @@ def prepare(body: bytes) -> dict[str, Any]:
     The stored request holds the case with its preset applied, so that a job never depends
     on a preset's later values, and the sample rate the run will use.
     """
+    # Bounded checks first; the model of a body they pass costs little.
+    validated_json(_REQUEST, body)
     try:
         request = SimulationRequest.model_validate_json(body)
-    except ValidationError as exc:
+    except ValidationError as exc:  # the decoders agree (tests/test_case_input.py); in case
         raise from_validation_errors(exc.errors()) from None
     case = Case.model_validate(request.model_dump(exclude={"simulation"}))
     resolved = case_input.resolved_case(case)

@@ -99,3 +99,41 @@ def struct_for(model: type[BaseModel]) -> Any:
             gc=False,
         )
     return _BUILT[model]
+
+
+#: A leaf of a shape: any JSON scalar (its type is the models' business, not the shape's).
+_SCALAR: Any = str | int | float | bool | None
+
+_SHAPES: dict[type, Any] = {}
+
+
+def _shape_kind(annotation: Any) -> Any:
+    origin = get_origin(annotation)
+    if origin in (Union, types.UnionType):
+        members = [a for a in get_args(annotation) if a is not type(None)]
+        assert len(members) == 1, annotation
+        return _shape_kind(members[0])
+    if origin is list:
+        return list[_shape_kind(get_args(annotation)[0])] | None  # type: ignore[misc]
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return shape_for(annotation) | None
+    return _SCALAR
+
+
+def shape_for(model: type[BaseModel]) -> Any:
+    """The shape of a pydantic model as a msgspec struct: its objects with only their fields
+    (unknown fields forbidden), every field optional, every leaf any JSON scalar.
+
+    A body of the wrong shape (an unknown key, an array where an object belongs, an object
+    where a number belongs) is refused by msgspec at its first offence, in constant memory;
+    a body of the right shape has at most the schema's keys per object and one value per
+    leaf, so the models' full error list is bounded by the body's cases times its leaves.
+    """
+    if model not in _SHAPES:
+        fields = [
+            (name, _shape_kind(info.annotation), None) for name, info in model.model_fields.items()
+        ]
+        _SHAPES[model] = msgspec.defstruct(
+            f"Shape{model.__name__}", fields, forbid_unknown_fields=True, kw_only=True, gc=False
+        )
+    return _SHAPES[model]

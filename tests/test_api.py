@@ -375,10 +375,15 @@ async def test_csv_on_a_single_case_endpoint_is_415(client: httpx.AsyncClient, u
 
 
 async def test_405_says_what_is_allowed(client: httpx.AsyncClient) -> None:
-    for method, url, allowed in (("GET", "/predict", "POST"), ("PUT", "/simulate/x", "GET")):
+    for method, url, allowed in (
+        ("GET", "/predict", "POST"),
+        ("PUT", "/simulate/x", "DELETE, GET"),
+        ("POST", "/docs", "GET"),
+        ("DELETE", "/openapi.json", "GET, HEAD"),
+    ):
         r = await client.request(method, url)
         assert r.status_code == 405 and r.headers["content-type"] == "application/problem+json"
-        assert allowed in r.headers["allow"]
+        assert r.headers["allow"] == allowed
         assert r.json()["title"] == "Method Not Allowed"
 
 
@@ -511,3 +516,54 @@ async def test_a_body_that_does_not_arrive_in_time_is_408(
     )
     assert r.status_code == 408 and r.headers["content-type"] == "application/problem+json"
     assert "SQUEAL_BODY_TIMEOUT" in r.json()["detail"]
+
+
+DIVERGENT = {
+    "preset": "meehan2020",
+    "wheel": {"stiffness": 1e3},
+    "contact": {"stiffness": 1e11, "angle": 0.16},
+}
+
+
+@pytest.mark.parametrize("url", ["/predict", "/stability"])
+async def test_a_statically_divergent_structure_has_no_prediction(
+    client: httpx.AsyncClient, url: str
+) -> None:
+    # Every field inside its range, but k_H f = 1e11 × (−0.027) swamps k_w = 1e3 N/m: the
+    # wheel mode has no frequency (the previous release answered squeal at 0 Hz).
+    r = await post(client, url, DIVERGENT)
+    assert r.status_code == 422, r.text
+    [error] = r.json()["errors"]
+    assert error["field"] == "(body)" and error["type"] == "statically_divergent"
+    assert "wheel.stiffness" in error["message"]
+
+
+async def test_a_batch_names_the_cases_without_a_prediction(client: httpx.AsyncClient) -> None:
+    body = {"cases": [{"preset": "meehan2020"}, DIVERGENT, {"preset": "meehan2020"}, DIVERGENT]}
+    r = await post(client, "/predict/batch", body)
+    assert r.status_code == 422
+    assert [e["field"] for e in r.json()["errors"]] == ["cases.1", "cases.3"]
+
+
+def test_a_non_finite_output_is_never_an_answer() -> None:
+    # No case inside the bounds is known to produce one (50,000 random corner cases did
+    # not); the guard stands for the case nobody found.
+    from dataclasses import replace
+
+    import numpy as np
+
+    from domain.batch import CaseBatch
+    from domain.parameters import MEEHAN2020
+    from domain.prediction import predict
+    from service.problems import ProblemError
+    from service.responses import require_computed
+
+    p = predict(CaseBatch.from_case(MEEHAN2020, contact_angle=[0.0, 0.16, 0.3]))
+    require_computed(p, "cases.")
+    broken = replace(p, growth_rate=np.array([0.0, np.nan, 1.0]))
+    with pytest.raises(ProblemError) as caught:
+        require_computed(broken, "cases.")
+    assert caught.value.status == 422
+    [error] = caught.value.errors or []
+    assert error["field"] == "cases.1" and error["type"] == "not_computed"
+    assert "no finite answer" in error["message"]

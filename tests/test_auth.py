@@ -64,3 +64,22 @@ async def test_a_key_of_any_bytes_is_refused_not_a_500(
         encoded = {k: v.encode("latin-1") for k, v in headers.items()}
         r = await client.get("/presets", headers=encoded)
         assert r.status_code == 401, r.text
+
+
+async def test_one_caller_cannot_fill_the_queue(
+    client: httpx.AsyncClient, keys: None, setting: Setting
+) -> None:
+    from service.auth import owner_of
+    from service.jobs.store import job_store
+
+    alpha, beta = _as("alpha-key"), _as("beta-key")
+    # In process no worker runs the jobs: they stay queued.
+    jobs, _ = job_store().list_jobs(200, 0, owner_of(b"alpha-key"))
+    held = sum(j.status in ("queued", "running") for j in jobs)
+    setting("max_queued_jobs_per_caller", str(held + 1))
+    assert (await client.post("/simulate", json=CASE, headers=alpha)).status_code == 202
+    r = await client.post("/simulate", json=CASE, headers=alpha)
+    assert r.status_code == 429 and r.headers["retry-after"] == "10"
+    assert "SQUEAL_MAX_QUEUED_JOBS_PER_CALLER" in r.json()["detail"]
+    # Another caller is not held back by alpha's jobs.
+    assert (await client.post("/simulate", json=CASE, headers=beta)).status_code == 202

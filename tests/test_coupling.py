@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -264,3 +266,28 @@ def test_non_proportionality_36() -> None:
     )
     np.testing.assert_allclose(got, expected, rtol=1e-12)
     assert coupling.non_proportionality(74.5, 103.0, 56.0, 2e4, 0.0, 0.3) == 0.0
+
+
+def test_static_divergence_is_a_real_eigenvalue_at_or_below_zero() -> None:
+    # Soft wheels on stiff contacts: k_H f < 0 at the leading outer wheel outweighs k_w in
+    # part of the batch. The oracle is numpy's eigenvalues of M⁻¹K and ω_w² written out.
+    rng = np.random.default_rng(11)
+    n = 2000
+    base = random_cases(rng, n)
+    batch = replace(
+        base,
+        wheel_stiffness=np.exp(rng.uniform(np.log(1e3), np.log(1e9), n)),
+        contact_stiffness=np.exp(rng.uniform(np.log(1e9), np.log(1e11), n)),
+        static_friction=rng.uniform(0.2, 2.0, n),
+    )
+    lin = linearise(batch)
+    M, _, K = _batch_matrices(lin)
+    lam = np.linalg.eigvals(np.linalg.inv(M) @ K)
+    real_non_positive = ((np.abs(lam.imag) <= 1e-9 * np.abs(lam)) & (lam.real <= 0)).any(axis=1)
+    f = lin.modes.coupling_factor
+    wheel_non_positive = batch.wheel_stiffness + batch.contact_stiffness * f <= 0
+    flagged = lin.modes.statically_divergent()
+    assert 50 < flagged.sum() < n - 50  # both kinds present
+    np.testing.assert_array_equal(flagged, real_non_positive | wheel_non_positive)
+    # Table 1 vibrates.
+    assert not linearise(table1()).modes.statically_divergent().any()

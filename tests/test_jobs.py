@@ -28,8 +28,9 @@ SHORT = {"preset": "meehan2020-viscous", "simulation": {"duration": 1.5}}
 
 
 class Server:
-    def __init__(self, data_dir: Path) -> None:
+    def __init__(self, data_dir: Path, env: dict[str, str] | None = None) -> None:
         self.data_dir = data_dir
+        self.env = env or {}
         self.process: subprocess.Popen[bytes] | None = None
         with socket.socket() as s:
             s.bind(("127.0.0.1", 0))
@@ -37,7 +38,12 @@ class Server:
         self.url = f"http://127.0.0.1:{self.port}"
 
     def start(self) -> None:
-        env = {**os.environ, "SQUEAL_DATA_DIR": str(self.data_dir), "SQUEAL_WORKERS": "2"}
+        env = {
+            **os.environ,
+            "SQUEAL_DATA_DIR": str(self.data_dir),
+            "SQUEAL_WORKERS": "2",
+            **self.env,
+        }
         self.log = open(self.data_dir / f"serve-{time.time_ns()}.log", "wb")  # noqa: SIM115
         self.process = subprocess.Popen(
             [
@@ -308,3 +314,106 @@ def test_ready_once_the_workers_have_their_kernel(server: Server) -> None:
         wait_until(lambda: c.get("/ready").status_code == 200, "the workers ready", deadline=60)
         body = c.get("/ready").json()
         assert body["status"] == "ready" and body["workers_ready_at"]
+
+
+def test_a_worker_killed_mid_job_fails_that_job_and_the_service_runs_on(server: Server) -> None:
+    from service.jobs.store import SqliteJobStore
+
+    store = SqliteJobStore(server.data_dir / "squeal.db")
+    with server.client() as c:
+        job = submit(c, LONG)
+        wait(c, job["id"], ("running",))
+        stored = store.get(job["id"])
+        assert stored is not None and stored.worker is not None
+        assert stored.worker in processes_of(server)
+        os.kill(stored.worker, signal.SIGKILL)  # as the kernel's OOM killer would
+        ended = wait(c, job["id"], ("succeeded", "failed", "cancelled"), deadline=10)
+        assert ended["status"] == "failed"
+        assert (ended["error"]["code"], ended["error"]["status"]) == ("worker_lost", 500)
+        # Huey's consumer replaces the worker; jobs run as before.
+        after = submit(c, SHORT)
+        assert wait(c, after["id"], ("succeeded", "failed"))["status"] == "succeeded"
+
+
+def _socket_inodes(pid: int) -> set[str]:
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    return inodes
+
+
+def test_only_the_api_holds_the_listening_socket(server: Server) -> None:
+    port = f"{server.port:04X}"
+    listening = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        for line in Path(table).read_text().splitlines()[1:]:
+            fields = line.split()
+            if fields[1].endswith(f":{port}") and fields[3] == "0A":  # 0A: LISTEN
+                listening.add(fields[9])
+    assert listening
+    assert server.process is not None
+    api = server.process.pid
+    assert listening <= _socket_inodes(api)
+    others = [pid for pid in processes_of(server) if pid != api]
+    assert len(others) >= 3  # consumer, scheduler, workers
+    for pid in others:
+        assert not listening & _socket_inodes(pid), f"process {pid} holds the API's socket"
+
+
+def _closed_within(sock: socket.socket, deadline: float) -> float:
+    """Seconds until the server closes ``sock`` (reading whatever it sends first)."""
+    started = time.monotonic()
+    sock.settimeout(deadline)
+    while sock.recv(4096):
+        pass
+    return time.monotonic() - started
+
+
+def _response(sock: socket.socket) -> bytes:
+    """One whole HTTP response (head and Content-Length body) read from ``sock``."""
+    sock.settimeout(5)
+    data = b""
+    while b"\r\n\r\n" not in data:
+        data += sock.recv(4096)
+    head, _, body = data.partition(b"\r\n\r\n")
+    length = next(
+        int(line.split(b":")[1])
+        for line in head.split(b"\r\n")
+        if line.lower().startswith(b"content-length")
+    )
+    while len(body) < length:
+        body += sock.recv(4096)
+    return head
+
+
+def test_late_request_heads_are_cut_off(tmp_path: Path) -> None:
+    server = Server(tmp_path, {"SQUEAL_HEADER_TIMEOUT": "1", "SQUEAL_KEEP_ALIVE_TIMEOUT": "30"})
+    server.start()
+    try:
+        address = ("127.0.0.1", server.port)
+        with socket.create_connection(address) as silent:
+            assert _closed_within(silent, 10) < 3  # opened, nothing sent
+        with socket.create_connection(address) as slow:
+            slow.sendall(b"GET /health HTTP/1.1\r\nHost: x\r\n")  # the head never ends
+            assert _closed_within(slow, 10) < 3
+        with socket.create_connection(address) as kept:
+            kept.sendall(b"GET /health HTTP/1.1\r\nHost: x\r\n\r\n")
+            assert _response(kept).startswith(b"HTTP/1.1 200")
+            # Kept alive (30 s) while idle; the next request's head has its own second.
+            kept.settimeout(1.5)  # longer than the head deadline: idle is not late
+            with pytest.raises(TimeoutError):
+                kept.recv(1)
+            kept.sendall(b"GET /health HTTP/1.1\r\n")
+            assert _closed_within(kept, 10) < 3
+        # A request whose head arrives in time is answered as ever, byte by byte.
+        with socket.create_connection(address) as steady:
+            for byte in b"GET /health HTTP/1.1\r\nHost: x\r\n\r\n":
+                steady.sendall(bytes([byte]))
+            assert _response(steady).startswith(b"HTTP/1.1 200")
+    finally:
+        server.stop()

@@ -25,6 +25,12 @@ JUSTIFIED = (
     # Angles of exactly π/2, valid for the analytical model, divide the creepage (6) by zero:
     # the case schema is shared with /predict, where they stand.
     ("POST /simulate", "ST202", re.compile(r"needs a (contact|mode) angle below")),
+    # Fields each in range whose friction-coupled contact stiffness swamps the wheel's: the
+    # structure diverges statically and has no squeal prediction (a relation of four fields).
+    *(
+        (operation, "ST202", re.compile(r"statically_divergent|diverges statically"))
+        for operation in ("POST /predict", "POST /predict/batch", "POST /stability")
+    ),
     # A CSV body is a string to the schema; its header names the fields.
     ("POST /predict/batch", "ST202", re.compile(r"Content-Type: text/csv")),
     # DELETE /simulate/{id} cancels a job; the job stays, cancelled, until it expires.

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from typing import Any
 
 import httpx
@@ -158,3 +159,45 @@ async def test_an_expired_job_is_gone_at_once(client: httpx.AsyncClient, setting
     assert (await client.get(f"/simulate/{job.id}")).status_code == 200
     setting("job_retention", "1e-6")  # no submission since: the row is still in the store
     assert (await client.get(f"/simulate/{job.id}")).status_code == 404
+
+
+def test_concurrent_submissions_never_overshoot_the_queue_cap(tmp_path: Any) -> None:
+    from concurrent.futures import ThreadPoolExecutor
+
+    from service.jobs.store import QueueFullError, SqliteJobStore
+
+    store = SqliteJobStore(tmp_path / "jobs.db")
+    limit, attempts = 25, 8 * 20
+
+    def submit(i: int) -> bool:
+        try:
+            store.create({"case": {}, "simulation": {}}, limit=limit)
+        except QueueFullError:
+            return False
+        return True
+
+    with ThreadPoolExecutor(8) as pool:
+        created = sum(pool.map(submit, range(attempts)))
+    assert created == limit == store.unfinished()
+
+
+async def test_a_job_whose_worker_died_ends_failed(client: httpx.AsyncClient) -> None:
+    import subprocess
+    import sys
+
+    store = job_store()
+    gone = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, check=True
+    )
+    dead_pid = int(gone.stdout)
+    lost, alive = (store.create({"case": {}, "simulation": {}}) for _ in range(2))
+    assert store.claim(lost.id, dead_pid) is not None
+    assert store.claim(alive.id, os.getpid()) is not None
+    shown = (await client.get(f"/simulate/{lost.id}")).json()
+    assert shown["status"] == "failed" and shown["finished_at"] is not None
+    assert (shown["error"]["code"], shown["error"]["status"]) == ("worker_lost", 500)
+    # A job whose worker lives runs on, listed or not.
+    await client.get("/simulate")
+    still = store.get(alive.id)
+    assert still is not None and still.status == "running"
+    store.stopped(alive.id)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import os
 import time
 from collections.abc import Callable
 from typing import Any
@@ -73,7 +74,7 @@ def _problem(status: int, title: str, detail: str, code: str) -> dict[str, Any]:
 
 def execute(store: JobStore, job_id: str) -> None:
     """Claim a job, run it, store how it ended."""
-    job = store.claim(job_id)
+    job = store.claim(job_id, os.getpid())
     if job is None:
         return  # cancelled while queued, finished, or claimed by another worker
     last = [0.0]

@@ -11,7 +11,7 @@ import json
 import sqlite3
 import time
 import uuid
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -40,6 +40,16 @@ class Job:
     cancel_requested: bool
     attempts: int
     owner: str | None = None
+    worker: int | None = None  #: process id of the worker running the job
+
+
+class QueueFullError(Exception):
+    """No job was created: the unfinished jobs already reach a limit."""
+
+    def __init__(self, scope: str, limit: int) -> None:
+        super().__init__(f"{limit:,} unfinished jobs ({scope})")
+        self.scope = scope  #: "service" or "caller"
+        self.limit = limit
 
 
 def _result(text: str | None) -> dict[str, Any] | None:
@@ -60,16 +70,28 @@ def iso(timestamp: float | None) -> str | None:
 class JobStore(Protocol):
     """What the service and the tasks need of a job store."""
 
-    def create(self, request: dict[str, Any], owner: str | None = None) -> Job:
-        """A queued job; ``owner`` is the caller's identity where API keys are in force."""
+    def create(
+        self,
+        request: dict[str, Any],
+        owner: str | None = None,
+        *,
+        limit: int | None = None,
+        owner_limit: int | None = None,
+    ) -> Job:
+        """A queued job; ``owner`` is the caller's identity where API keys are in force.
+
+        Raises :class:`QueueFullError`, creating nothing, where the queued and running jobs
+        already number ``limit``, or ``owner_limit`` of the owner's (counted and inserted in
+        one transaction, so concurrent submissions never overshoot)."""
 
     def get(self, job_id: str) -> Job | None: ...
 
     def list_jobs(self, limit: int, offset: int, owner: str | None = None) -> tuple[list[Job], int]:
         """The newest jobs and how many there are (of ``owner`` only, where given)."""
 
-    def claim(self, job_id: str) -> Job | None:
-        """queued -> running, atomically; None if the job is not queued any more."""
+    def claim(self, job_id: str, worker: int | None = None) -> Job | None:
+        """queued -> running, atomically, by process ``worker``; None if the job is not
+        queued any more."""
 
     def progress(self, job_id: str, fraction: float) -> None: ...
 
@@ -96,6 +118,10 @@ class JobStore(Protocol):
     def requeue_interrupted(self) -> list[str]:
         """Running jobs (their process died) go back to queued; returns all queued ids."""
 
+    def fail_lost(self, alive: Callable[[int], bool], error: dict[str, Any]) -> list[str]:
+        """Running jobs whose worker process is not ``alive`` end failed with ``error``;
+        their ids."""
+
 
 _SCHEMA = """
 create table if not exists jobs (
@@ -110,7 +136,8 @@ create table if not exists jobs (
     error text,
     cancel_requested integer not null default 0,
     attempts integer not null default 0,
-    owner text
+    owner text,
+    worker integer
 );
 create index if not exists jobs_created on jobs (created_at desc);
 create index if not exists jobs_status on jobs (status);
@@ -129,8 +156,9 @@ class SqliteJobStore:
             db.executescript(_SCHEMA)
             # Stores written before jobs had owners gain the column (their jobs have none).
             names = {r["name"] for r in db.execute("pragma table_info(jobs)")}
-            if "owner" not in names:
-                db.execute("alter table jobs add column owner text")
+            for column, kind in (("owner", "text"), ("worker", "integer")):
+                if column not in names:
+                    db.execute(f"alter table jobs add column {column} {kind}")
 
     def _connect(self) -> sqlite3.Connection:
         db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
@@ -167,15 +195,40 @@ class SqliteJobStore:
             cancel_requested=bool(row["cancel_requested"]),
             attempts=row["attempts"],
             owner=row["owner"],
+            worker=row["worker"],
         )
 
-    def create(self, request: dict[str, Any], owner: str | None = None) -> Job:
+    def create(
+        self,
+        request: dict[str, Any],
+        owner: str | None = None,
+        *,
+        limit: int | None = None,
+        owner_limit: int | None = None,
+    ) -> Job:
         job_id = uuid.uuid4().hex
-        self._run(
-            "insert into jobs (id, status, created_at, request, owner) "
-            "values (?, 'queued', ?, ?, ?)",
-            (job_id, time.time(), json.dumps(request), owner),
-        )
+        unfinished = "select count(*) from jobs where status in ('queued', 'running')"
+        with self._db() as db:
+            db.execute("begin immediate")  # the write lock first: no count goes stale
+            try:
+                if limit is not None and db.execute(unfinished).fetchone()[0] >= limit:
+                    raise QueueFullError("service", limit)
+                if (
+                    owner is not None
+                    and owner_limit is not None
+                    and db.execute(f"{unfinished} and owner = ?", (owner,)).fetchone()[0]
+                    >= owner_limit
+                ):
+                    raise QueueFullError("caller", owner_limit)
+                db.execute(
+                    "insert into jobs (id, status, created_at, request, owner) "
+                    "values (?, 'queued', ?, ?, ?)",
+                    (job_id, time.time(), json.dumps(request), owner),
+                )
+            except BaseException:
+                db.execute("rollback")
+                raise
+            db.execute("commit")
         job = self.get(job_id)
         assert job is not None
         return job
@@ -196,11 +249,11 @@ class SqliteJobStore:
             total = db.execute(f"select count(*) from jobs {mine}", args).fetchone()[0]
         return [self._job(r) for r in rows], int(total)
 
-    def claim(self, job_id: str) -> Job | None:
+    def claim(self, job_id: str, worker: int | None = None) -> Job | None:
         cur = self._run(
-            "update jobs set status = 'running', started_at = ?, progress = 0, "
+            "update jobs set status = 'running', started_at = ?, progress = 0, worker = ?, "
             "attempts = attempts + 1 where id = ? and status = 'queued' and cancel_requested = 0",
-            (time.time(), job_id),
+            (time.time(), worker, job_id),
         )
         return self.get(job_id) if cur.rowcount == 1 else None
 
@@ -272,7 +325,7 @@ class SqliteJobStore:
                 (time.time(),),
             )
             db.execute(
-                "update jobs set status = 'queued', started_at = null, progress = 0 "
+                "update jobs set status = 'queued', started_at = null, progress = 0, worker = null "
                 "where status = 'running'"
             )
             ids = [
@@ -283,6 +336,24 @@ class SqliteJobStore:
             ]
             db.execute("commit")
         return ids
+
+    def fail_lost(self, alive: Callable[[int], bool], error: dict[str, Any]) -> list[str]:
+        with self._db() as db:
+            running = db.execute(
+                "select id, worker from jobs where status = 'running' and worker is not null"
+            ).fetchall()
+        lost = [(r["id"], r["worker"]) for r in running if not alive(r["worker"])]
+        failed = []
+        for job_id, worker in lost:
+            # Only if still running under that worker: a job that ended meanwhile keeps its end.
+            cur = self._run(
+                "update jobs set status = ?, finished_at = ?, error = ? "
+                "where id = ? and status = 'running' and worker = ?",
+                (JobStatus.FAILED, time.time(), json.dumps(error), job_id, worker),
+            )
+            if cur.rowcount == 1:
+                failed.append(job_id)
+        return failed
 
 
 def database_path() -> Path:

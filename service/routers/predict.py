@@ -16,7 +16,7 @@ from domain.prediction import predict
 from service import case_input
 from service.http_io import CSV, JSON, media_type, read_body, wants
 from service.openapi_spec import CASE_OPERATION, problem_responses, request_body
-from service.responses import encode, prediction_records, records_csv
+from service.responses import encode, prediction_records, records_csv, require_computed
 from service.schemas import BatchRequest, BatchResponse, Prediction
 from service.settings import get_settings
 
@@ -24,12 +24,16 @@ router = APIRouter(prefix="/predict", tags=["predict"])
 
 
 def _predict_one(body: bytes) -> bytes:
-    return encode(prediction_records(predict(case_input.case_from_json(body)))[0])
+    prediction = predict(case_input.case_from_json(body))
+    require_computed(prediction, "")
+    return encode(prediction_records(prediction)[0])
 
 
 def _predict_batch(body: bytes, kind: str, out: str, limit: int) -> Response:
     read = case_input.batch_from_csv if kind == CSV else case_input.batch_from_json
-    records = prediction_records(predict(read(body, limit)))
+    prediction = predict(read(body, limit))
+    require_computed(prediction, "cases.")
+    records = prediction_records(prediction)
     if out == CSV:
         return Response(records_csv(records), media_type=CSV)
     return Response(encode({"results": records}), media_type=JSON)

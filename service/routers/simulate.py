@@ -13,8 +13,9 @@ from starlette.concurrency import run_in_threadpool
 from service import simulation_request
 from service.http_io import CSV, JSON, media_type, read_body, wants
 from service.jobs.huey_app import enqueue
-from service.jobs.status import FINISHED
-from service.jobs.store import Job, iso, job_store
+from service.jobs.liveness import end_lost_jobs, process_alive
+from service.jobs.status import FINISHED, JobStatus
+from service.jobs.store import Job, QueueFullError, iso, job_store
 from service.openapi_spec import problem_responses, request_body
 from service.problems import ProblemError
 from service.schemas import History, JobList, JobSummary, SimulationRequest
@@ -58,7 +59,11 @@ def _owner(request: Request) -> str | None:
 
 
 def _get(job_id: str, owner: str | None) -> Job:
-    job = job_store().get(job_id)
+    store = job_store()
+    job = store.get(job_id)
+    if job is not None and job.status is JobStatus.RUNNING and not _worker_alive(job):
+        end_lost_jobs(store)
+        job = store.get(job_id)
     # Another caller's job is as absent as one that never was, and so is an expired one
     # (deleted at the next submission or start).
     expired = (
@@ -71,22 +76,46 @@ def _get(job_id: str, owner: str | None) -> Job:
     return job
 
 
+def _worker_alive(job: Job) -> bool:
+    return job.worker is None or process_alive(job.worker)
+
+
+def _list(limit: int, offset: int, owner: str | None) -> tuple[list[Job], int]:
+    store = job_store()
+    end_lost_jobs(store)
+    return store.list_jobs(limit, offset, owner)
+
+
 def _submit(body: bytes, owner: str | None) -> Job:
     settings = get_settings()
     store = job_store()
     request = simulation_request.prepare(body)  # 422 before any job exists
     # Expired jobs go here, where the store is written anyway: no timer to run.
     store.purge_finished(time.time() - settings.job_retention)
-    if store.unfinished() >= settings.max_queued_jobs:
+    end_lost_jobs(store)  # they hold no worker and no place in the queue
+    try:
+        job = store.create(
+            request,
+            owner,
+            limit=settings.max_queued_jobs,
+            owner_limit=settings.max_queued_jobs_per_caller,
+        )
+    except QueueFullError as full:
+        whose, variable = _QUEUE_LIMITS[full.scope]
         raise ProblemError(
             429,
-            f"{settings.max_queued_jobs:,} jobs are queued or running, the service's limit "
-            "(SQUEAL_MAX_QUEUED_JOBS); submit again later.",
+            f"{full.limit:,} jobs are queued or running, {whose} limit ({variable}); "
+            "submit again later.",
             headers={"Retry-After": QUEUE_FULL_RETRY_AFTER},
-        )
-    job = store.create(request, owner)
+        ) from None
     enqueue(job.id)
     return job
+
+
+_QUEUE_LIMITS = {
+    "service": ("the service's", "SQUEAL_MAX_QUEUED_JOBS"),
+    "caller": ("this API key's", "SQUEAL_MAX_QUEUED_JOBS_PER_CALLER"),
+}
 
 
 @router.post(
@@ -116,7 +145,7 @@ async def list_jobs(
     ),
 ) -> JobList:
     """Recent jobs, newest first, without their results."""
-    jobs, total = await run_in_threadpool(job_store().list_jobs, limit, offset, _owner(request))
+    jobs, total = await run_in_threadpool(_list, limit, offset, _owner(request))
     return JobList(
         jobs=[JobSummary.model_validate(_times(j)) for j in jobs],
         total=total,

@@ -9,7 +9,7 @@ from domain.stability import stability_analysis
 from service import case_input
 from service.http_io import media_type, read_body
 from service.openapi_spec import CASE_OPERATION
-from service.responses import stability_model
+from service.responses import require_computed, stability_model
 from service.schemas import Stability
 from service.settings import get_settings
 
@@ -17,7 +17,9 @@ router = APIRouter(prefix="/stability", tags=["stability"])
 
 
 def _stability(body: bytes) -> Stability:
-    return stability_model(stability_analysis(case_input.case_from_json(body)))
+    analysis = stability_analysis(case_input.case_from_json(body))
+    require_computed(analysis, "")
+    return stability_model(analysis)
 
 
 @router.post(
