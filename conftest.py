@@ -5,7 +5,11 @@ from __future__ import annotations
 import pytest
 
 #: Modules whose doctests run the compiled simulation engine (about 20 s to compile afresh).
-_ENGINE_DOCTESTS = ("domain.simulation", "domain.equations_of_motion")
+_ENGINE_DOCTESTS = (
+    "domain.simulation",
+    "domain.simulated_level.with_simulated_levels",
+    "domain.equations_of_motion",
+)
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:

@@ -199,15 +199,18 @@ class ModalCoupling:
     system_modal_damping_pair: Array
 
     def statically_divergent(self) -> NDArray[np.bool_]:
-        """Cases whose structure diverges statically instead of vibrating.
+        """Cases whose structure diverges statically instead of vibrating: a real eigenvalue
+        λ_i ≤ 0 of K φ = λ M φ (D ≥ 0).
 
         The friction-coupled contact stiffness k_H f of (12) is negative for f < 0; where it
-        outweighs the wheel stiffness (ω_w² ≤ 0), or a real eigenvalue λ_i ≤ 0, a mode creeps
-        away without oscillating. (17)–(24) assume oscillating modes, so such a case has no
-        squeal prediction. With realistic stiffnesses |k_H f| is a few percent of k_w.
+        makes an eigenvalue non-positive, a mode creeps away without oscillating. (17)–(24)
+        assume oscillating modes, so such a case has no squeal prediction. (ω_w² ≤ 0 alone
+        is not divergence: the rail's coupling can still hold both modes.) With realistic
+        stiffnesses |k_H f| is a few percent of k_w.
         """
-        real_non_positive = (self.discriminant >= 0) & (self.eigenvalues.real.min(axis=-1) <= 0)
-        divergent: NDArray[np.bool_] = (self.wheel_frequency_squared <= 0) | real_non_positive
+        divergent: NDArray[np.bool_] = (self.discriminant >= 0) & (
+            self.eigenvalues.real.min(axis=-1) <= 0
+        )
         return divergent
 
     @property

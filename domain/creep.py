@@ -111,6 +111,72 @@ def de_beer_friction(
     return result
 
 
+def de_beer_slope(
+    creepage: ArrayLike,
+    static_friction: ArrayLike,
+    contact_parameter: ArrayLike,
+    normal_load: ArrayLike,
+    rolling_speed: ArrayLike,
+) -> Array:
+    r"""Local slope dμ/dξ of the de Beer curve (5) [-], even in ξ.
+
+    Parameters
+    ----------
+    creepage : array_like
+        Lateral creepage ξ [-].
+    static_friction, contact_parameter, normal_load, rolling_speed : array_like
+        μ_s [-], k_z3 [N], N [N], V_0 [m/s], as :func:`de_beer_friction`.
+
+    Returns
+    -------
+    numpy.ndarray
+        dμ/dξ [-]: negative where friction falls with creepage, the source of squeal.
+
+    Notes
+    -----
+    The derivative of (5) for ξ > 0, with u = ξ k_z3/N and v = ξ V_0:
+
+    .. math::
+
+        \frac{dμ}{dξ} = μ_s \left[ g'(u) \frac{k_{z3}}{N} h(v) + g(u)\, h'(v)\, V_0 \right],
+        \quad g'(u) = 1 - \frac{2u}{3} + \frac{u^2}{9}\ (u ≤ 3,\ 0\ \text{beyond}),
+        \quad h'(v) = -\frac{0.138}{2v^2} e^{-0.138/v} - \frac{6.9}{2v^2} e^{-6.9/v}
+
+    At ξ = 0 the slope is μ_s k_z3 / N (h and its derivatives vanish as v → 0).
+
+    Examples
+    --------
+    Table 1 at its nominal creepage, beyond the friction peak (falling friction), and at the
+    critical creep, before it:
+
+    >>> de_beer_slope([0.016, 0.007], 0.478, 2.733e5, 1000.0, 17.8).round(3)
+    array([-4.458,  2.416])
+
+    References
+    ----------
+    .. [1] Meehan (2020), eq. (5); docs/MODEL.md §4a.
+    """
+    abs_xi = np.abs(np.asarray(creepage, dtype=float))
+    per_creepage = np.asarray(contact_parameter, float) / np.asarray(normal_load, float)
+    u = abs_xi * per_creepage
+    g = np.where(u <= 3.0, u - u**2 / 3.0 + u**3 / 27.0, 1.0)
+    dg = np.where(u <= 3.0, 1.0 - 2.0 * u / 3.0 + u**2 / 9.0, 0.0)
+    speed = np.asarray(rolling_speed, float)
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        inv_v = 1.0 / (abs_xi * speed)
+        e1 = np.exp(-DE_BEER_VELOCITY_1 * inv_v)
+        e2 = np.exp(-DE_BEER_VELOCITY_2 * inv_v)
+        h = 1.0 - 0.5 * e1 - 0.5 * e2
+        # h'(v) = −Σ ½ a_k x_k² e^(−x_k) / a_k with x_k = a_k / v: as v → 0 the exponentials
+        # win (x² e^(−x) → 0), where x² alone would overflow.
+        dh = np.zeros(np.shape(inv_v))
+        for a, e in ((DE_BEER_VELOCITY_1, e1), (DE_BEER_VELOCITY_2, e2)):
+            x = a * inv_v
+            dh = dh - np.where(x < 700.0, 0.5 * x * x * e / a, 0.0)
+    result: Array = np.asarray(static_friction, float) * (dg * per_creepage * h + g * dh * speed)
+    return result
+
+
 @dataclass(frozen=True)
 class BilinearCreep:
     """Bilinear creep curve (15) tuned to the de Beer curve by (35).
@@ -233,6 +299,30 @@ def bilinear_friction(creepage: ArrayLike, creep: BilinearCreep) -> Array:
     u = np.abs(xi) / creep.critical_creep
     mu = np.where(u <= 1.0, creep.slip_slope * u, creep.slip_slope + creep.sliding_slope * (u - 1))
     result: Array = np.sign(xi) * mu
+    return result
+
+
+def bilinear_slope(creepage: ArrayLike, creep: BilinearCreep) -> Array:
+    r"""Local slope dμ/dξ of the bilinear curve (15) [-], even in ξ.
+
+    Returns
+    -------
+    numpy.ndarray
+        k_z1/ξ_c up to the critical creep, k_z2/ξ_c beyond.
+
+    Examples
+    --------
+    >>> creep = bilinear_slopes(0.016, 0.007, 0.478, 2.733e5, 1000.0, 17.8)
+    >>> bilinear_slope([0.005, 0.016], creep).round(3)
+    array([54.295, -4.297])
+
+    References
+    ----------
+    .. [1] Meehan (2020), eq. (15).
+    """
+    u = np.abs(np.asarray(creepage, float)) / creep.critical_creep
+    slope = np.where(u <= 1.0, creep.slip_slope, creep.sliding_slope)
+    result: Array = slope / creep.critical_creep
     return result
 
 

@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from domain import amplitude, coupling, creep
 from domain.arrays import Array
 from domain.batch import CaseBatch
+from domain.operating_point import OperatingPoint, operating_point
 
 #: |f_np| above which the paper's analytical errors exceeded 3 dB (36).
 NON_PROPORTIONALITY_LIMIT = 500.0
@@ -39,9 +40,19 @@ class AmplitudeStatus(IntEnum):
     """Why the limit-cycle amplitude is (or is not) a number."""
 
     SOLVED = 0  #: −π < R < 0: solved from (23)
-    NO_SQUEAL = 1  #: the dominant mode decays: amplitude 0
+    NO_SQUEAL = 1  #: the steady sliding state is stable: amplitude 0
     SLIP_REGION = 2  #: squeal with ξ_o ≤ ξ_c: (23) does not apply
     UNBOUNDED = 3  #: R ≤ −π: no limit cycle inside the bilinear creep model
+    CLOSED_FORM_STABLE = 4  #: squeal at the operating point, but no mode of (19) grows: (23)
+    #: has no growing mode to balance
+
+
+class AmplitudeSource(IntEnum):
+    """What gave a case its level (amplitude and SPL)."""
+
+    NONE = 0  #: no level: no squeal (amplitude 0), or none computed
+    ENERGY_BALANCE = 1  #: the limit cycle of the energy balance (23)
+    SIMULATION = 2  #: the settled limit cycle of the nonlinear simulation
 
 
 class ScopeWarning(IntFlag):
@@ -58,6 +69,9 @@ class ScopeWarning(IntFlag):
     WHEEL_FREQUENCY = 128  #: plausibility: ω_w/2π outside FREQUENCY_BAND
     RAIL_FREQUENCY = 256  #: plausibility: ω_r/2π outside FREQUENCY_BAND
     HIGH_FRICTION = 512  #: plausibility: μ_s above HIGH_FRICTION_LIMIT
+    CLOSED_FORM_DISAGREES = 1024  #: the closed form (19) and the operating point disagree
+    LEVEL_NOT_SIMULATED = 2048  #: a level was asked of the simulation, over its case limit
+    SIMULATION_UNSETTLED = 4096  #: the simulated run did not settle: no level
 
 
 SCOPE_WARNING_TEXT: dict[ScopeWarning, str] = {
@@ -81,6 +95,12 @@ SCOPE_WARNING_TEXT: dict[ScopeWarning, str] = {
     f"{FREQUENCY_BAND[0]:g} Hz to {FREQUENCY_BAND[1]:g} Hz: check its mass and stiffness",
     ScopeWarning.HIGH_FRICTION: f"static friction above {HIGH_FRICTION_LIMIT:g}: legal but "
     "unusual for wheel on rail",
+    ScopeWarning.CLOSED_FORM_DISAGREES: "the paper's closed form (19) gives the other verdict "
+    "than the exact linearisation at the operating point, which decides (docs/MODEL.md §4a)",
+    ScopeWarning.LEVEL_NOT_SIMULATED: "no level: the request's cases to simulate exceeded the "
+    "service's limit (SQUEAL_MAX_SIMULATED_CASES); send them in smaller requests",
+    ScopeWarning.SIMULATION_UNSETTLED: "no level: the simulated run did not settle on a limit "
+    "cycle within its duration (a growth too slow, or a case beyond the engine's budget)",
 }
 
 
@@ -99,6 +119,7 @@ class Linearisation:
     modes: coupling.ModalCoupling
     effective_damping: Array  # (..., 2) [N·s/m], with c_si (c_si− under stiffness coupling)
     growth_rates: Array  # (..., 2) [1/s], σ_i of (19) with c_si
+    operating_point: OperatingPoint  # the exact linearisation at the steady state (§4a)
 
     def growth_rate_pairs(self) -> Array:
         """σ_i with (c_si−, c_si+) of (21), shape (..., 2, 2) [1/s]: under stiffness coupling
@@ -181,6 +202,7 @@ def linearise(case: CaseBatch) -> Linearisation:
         modes=modes,
         effective_damping=c_eff,
         growth_rates=sigma,
+        operating_point=operating_point(c, c.slip_slope, c.sliding_slope, modes),
     )
 
 
@@ -191,7 +213,8 @@ class SquealPrediction:
     Attributes
     ----------
     squeal : numpy.ndarray of bool
-        The dominant mode grows (σ > 0).
+        The steady sliding state is unstable: the dominant exponent of the operating point
+        grows (docs/MODEL.md §4a).
     velocity_amplitude : numpy.ndarray
         Limit-cycle wheel velocity amplitude from (23) [m/s]; 0 without squeal, NaN where the
         model has no bounded answer (see ``amplitude_status``).
@@ -200,17 +223,22 @@ class SquealPrediction:
     spl : numpy.ndarray
         Sound pressure level (9) [dB]; NaN without a finite, non-zero amplitude.
     frequency : numpy.ndarray
-        Undamped frequency of the dominant mode, Re(√λ_i)/2π [Hz].
+        Damped frequency of the dominant exponent at the operating point, Im s/2π [Hz].
     growth_rate : numpy.ndarray
-        σ of the dominant mode (19) [1/s].
+        Re s of the dominant exponent at the operating point [1/s].
     mode : numpy.ndarray of int8
-        Dominant mode, 1 or 2.
+        Dominant mode at the operating point, 1 or 2 (numbered as the closed-form modes).
+    closed_form_squeal, closed_form_growth_rate : numpy.ndarray
+        The paper's verdict and σ of its dominant mode, (19) with the slopes of (35) [1/s].
     regime, coupling_effect : numpy.ndarray of int8
         :class:`domain.coupling.Regime` and :class:`domain.coupling.CouplingEffect` codes.
     modal_damping : numpy.ndarray
-        c_si of the dominant mode, c_si− under stiffness coupling [N·s/m].
+        c_si of the closed form's dominant mode, c_si− under stiffness coupling [N·s/m].
     amplitude_status : numpy.ndarray of int8
         :class:`AmplitudeStatus` codes.
+    amplitude_source : numpy.ndarray of int8
+        :class:`AmplitudeSource` codes: ENERGY_BALANCE where (23) solved, else NONE
+        (:func:`domain.simulated_level.with_simulated_levels` adds SIMULATION).
     warnings : numpy.ndarray of int16
         :class:`ScopeWarning` bit flags.
     within_creep_model : numpy.ndarray of bool
@@ -230,10 +258,13 @@ class SquealPrediction:
     frequency: Array
     growth_rate: Array
     mode: NDArray[np.int8]
+    closed_form_squeal: NDArray[np.bool_]
+    closed_form_growth_rate: Array
     regime: NDArray[np.int8]
     coupling_effect: NDArray[np.int8]
     modal_damping: Array
     amplitude_status: NDArray[np.int8]
+    amplitude_source: NDArray[np.int8]
     warnings: NDArray[np.int16]
     within_creep_model: NDArray[np.bool_]
     non_proportionality: Array
@@ -252,6 +283,7 @@ class SquealPrediction:
         required = (
             self.frequency,
             self.growth_rate,
+            self.closed_form_growth_rate,
             self.modal_damping,
             self.reverse_sliding_limit,
             lin.friction,
@@ -283,8 +315,11 @@ def predict(case: CaseBatch, workers: int | None = None) -> SquealPrediction:
 
     Notes
     -----
-    The dominant mode is the one with the larger growth rate σ_i (19). Its amplitude solves
-    the energy balance (23) with c_si and k_Fi of that mode; (24) is given beside it.
+    The verdict, growth rate, frequency and mode are those of the fastest-growing exponent of
+    the exact linearisation at the steady sliding state (:mod:`domain.operating_point`). The
+    closed form explains them: its dominant mode has the larger σ_i of (19), and where both
+    verdicts are squeal its amplitude solves the energy balance (23) with c_si and k_Fi of that
+    mode; (24) is given beside it.
     The scope checks of docs/MODEL.md §5 become :class:`ScopeWarning` flags.
 
     Examples
@@ -350,8 +385,13 @@ def _predict(case: CaseBatch) -> SquealPrediction:
     sigma: Array = pick(lin.growth_rates)
     c_s: Array = pick(modes.system_modal_damping)
     k_F: Array = pick(modes.forcing_factor.real)
-    frequency: Array = np.sqrt(pick(modes.eigenvalues)).real / (2 * np.pi)
-    squeal = sigma > 0
+    closed_form_squeal = sigma > 0
+    # The verdict, its growth and frequency: the operating point (§4a); the closed form
+    # explains it and gives the level through (23).
+    op = lin.operating_point
+    growth: Array = op.pick(op.growth_rates)
+    frequency: Array = op.pick(op.frequencies)
+    squeal = growth > 0
     sliding = lin.nominal_creepage > c.critical_creep
     limit_cycle = amplitude.ModalCreep(
         c_s,
@@ -368,9 +408,10 @@ def _predict(case: CaseBatch) -> SquealPrediction:
     solved = amplitude.velocity_amplitude(ratio, c.rolling_speed, margin)
     taylor = amplitude.velocity_amplitude_taylor(limit_cycle, margin)
     status = np.select(
-        [~squeal, ~sliding, ratio <= -np.pi, np.isfinite(solved)],
+        [~squeal, ~closed_form_squeal, ~sliding, ratio <= -np.pi, np.isfinite(solved)],
         [
             AmplitudeStatus.NO_SQUEAL,
+            AmplitudeStatus.CLOSED_FORM_STABLE,
             AmplitudeStatus.SLIP_REGION,
             AmplitudeStatus.UNBOUNDED,
             AmplitudeStatus.SOLVED,
@@ -382,6 +423,7 @@ def _predict(case: CaseBatch) -> SquealPrediction:
     A = np.where(status == AmplitudeStatus.SOLVED, solved, np.nan)
     A = np.where(status == AmplitudeStatus.NO_SQUEAL, 0.0, A)
     taylor = np.where(status == AmplitudeStatus.NO_SQUEAL, 0.0, np.where(sliding, taylor, np.nan))
+    taylor = np.where(status == AmplitudeStatus.CLOSED_FORM_STABLE, np.nan, taylor)
     spl = amplitude.sound_pressure_level(A, c.spl_offset)
     limit = amplitude.reverse_sliding_limit(
         c.angle_of_attack, c.contact_angle, c.critical_creep, c.rolling_speed, c.mode_angle
@@ -406,6 +448,7 @@ def _predict(case: CaseBatch) -> SquealPrediction:
         | np.where(_outside_band(modes.wheel_frequency_squared), W.WHEEL_FREQUENCY, 0)
         | np.where(_outside_band(modes.rail_frequency_squared), W.RAIL_FREQUENCY, 0)
         | np.where(c.static_friction > HIGH_FRICTION_LIMIT, W.HIGH_FRICTION, 0)
+        | np.where(squeal != closed_form_squeal, W.CLOSED_FORM_DISAGREES, 0)
     ).astype(np.int16)
     within = np.isfinite(A) & ~(limit < A)
     return SquealPrediction(
@@ -414,12 +457,17 @@ def _predict(case: CaseBatch) -> SquealPrediction:
         velocity_amplitude_taylor=taylor,
         spl=spl,
         frequency=frequency,
-        growth_rate=sigma,
-        mode=(dominant[..., 0] + 1).astype(np.int8),
+        growth_rate=growth,
+        mode=(op.dominant + 1).astype(np.int8),
+        closed_form_squeal=closed_form_squeal,
+        closed_form_growth_rate=sigma,
         regime=modes.regime,
         coupling_effect=coupling.coupling_effect(modes.coupling_factor),
         modal_damping=c_s,
         amplitude_status=status,
+        amplitude_source=np.where(
+            status == AmplitudeStatus.SOLVED, AmplitudeSource.ENERGY_BALANCE, AmplitudeSource.NONE
+        ).astype(np.int8),
         warnings=warnings,
         within_creep_model=within,
         non_proportionality=f_np,

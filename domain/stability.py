@@ -31,7 +31,8 @@ class StabilityAnalysis:
     coupling_effect : numpy.ndarray of int8
         :class:`domain.coupling.CouplingEffect` codes, (26)/(28).
     wheel_frequency, rail_frequency : numpy.ndarray
-        Uncoupled ω_w/2π and ω_r/2π including the contact stiffness [Hz].
+        Uncoupled ω_w/2π and ω_r/2π including the contact stiffness [Hz]; ω_w is NaN where
+        ω_w² ≤ 0 (the contact's friction stiffness outweighs the wheel's own).
     growth_rate_pairs : numpy.ndarray, (..., 2, 2)
         σ_i with (c_si−, c_si+) of (21) [1/s]; both equal σ_i under viscous coupling.
     exact : domain.coupling.ExactModes
@@ -57,18 +58,16 @@ class StabilityAnalysis:
     def computed(self) -> NDArray[np.bool_]:
         """Cases with an analysis: a structure that vibrates rather than diverges
         (:meth:`domain.coupling.ModalCoupling.statically_divergent`) and every always-defined
-        output finite (f_np and the amplification optimum, which may be infinite or absent,
-        aside)."""
+        output finite (f_np, the amplification optimum, and the uncoupled wheel frequency and
+        (30), which have no value where ω_w² ≤ 0, aside)."""
         lin, m = self.linearisation, self.linearisation.modes
         per_case = (
             lin.friction,
             m.discriminant,
             m.coupling_factor,
-            self.wheel_frequency,
             self.rail_frequency,
             self.optimum.decay_angle,
             self.optimum.decay_factor,
-            self.max_stiffness_coupling_damping,
         )
         per_mode = (
             m.frequency,
@@ -118,7 +117,7 @@ def stability_analysis(batch: CaseBatch) -> StabilityAnalysis:
     """
     lin = linearise(batch)
     m = lin.modes
-    with np.errstate(invalid="ignore"):  # a divergent wheel has no frequency (computed())
+    with np.errstate(invalid="ignore"):  # ω_w² ≤ 0: no uncoupled wheel frequency (NaN)
         ww, wr = np.sqrt(m.wheel_frequency_squared), np.sqrt(m.rail_frequency_squared)
     return StabilityAnalysis(
         linearisation=lin,

@@ -33,7 +33,15 @@ from pydantic import BaseModel, TypeAdapter, ValidationError
 
 from domain.batch import CASE_LAYOUT, DEFAULTED_FIELDS, CaseBatch, sliding_direction
 from domain.parameters import PRESETS
-from service.body_validation import BodyValidator, raw_cases, validated, validated_json
+from service.body_validation import (
+    BodyValidator,
+    batch_items,
+    check_members,
+    model_errors,
+    validate_items,
+    validated,
+    validated_json,
+)
 from service.problems import MAX_REPORTED_ERRORS, ProblemError, from_validation_errors
 from service.schemas import BatchRequest, Case
 from service.struct_models import struct_for
@@ -363,6 +371,7 @@ def _fast_batch(items: Sequence[Any], prefix: str) -> CaseBatch:
 
 _CASE_ADAPTER: TypeAdapter[Case] = TypeAdapter(Case)
 _CASE = BodyValidator(Case)
+_BATCH = BodyValidator(BatchRequest)
 _BATCH_DECODER = msgspec.json.Decoder(struct_for(BatchRequest))
 _CASE_LIST: Any = list[_CASE.struct]  # type: ignore[name-defined]
 
@@ -393,21 +402,34 @@ def case_from_json(body: bytes) -> CaseBatch:
 
 def batch_from_json(body: bytes, limit: int) -> CaseBatch:
     """A batch body ``{"cases": [...]}`` to the domain's batch."""
+    check_members(body, Case, limit)
     try:
         cases = _BATCH_DECODER.decode(body).cases
     except (msgspec.DecodeError, RecursionError):  # msgspec.ValidationError included
-        # Counted before any case is validated: a million bad cases cost a 413, not a
-        # million errors.
-        raws = raw_cases(body)
-        check_count(len(raws), limit)
-        cases = validated(_CASE, raws, "cases")
+        cases = _validated_batch(body, limit)
     check_count(len(cases), limit)
     return _fast_batch(cases, "cases.")
 
 
+def _validated_batch(body: bytes, limit: int) -> list[Any]:
+    """The cases of a batch body msgspec refused: counted (413) before any is validated,
+    then validated one by one (a million bad cases cost a 413, not a million errors)."""
+    items, errors = batch_items(body)
+    if isinstance(items, list):
+        check_count(len(items), limit)
+        cases, case_errors = validate_items(_CASE, items, "cases")
+        # The cases' errors first, then those of the body's other members.
+        errors = case_errors + errors
+        if not errors:
+            return cases
+    elif items is not None:  # "cases" is not an array: the models word it
+        errors = model_errors(_BATCH, b'{"cases":' + bytes(items) + b"}") + errors
+    raise from_validation_errors(errors)
+
+
 def batch_from_csv(body: bytes, limit: int) -> CaseBatch:
     """A CSV body (one case per row, dotted column names) to the domain's batch."""
-    rows = csv_rows(body)
+    rows = csv_rows(body, limit)
     check_count(len(rows), limit)
     try:
         cases = msgspec.convert(rows, _CASE_LIST)
@@ -449,12 +471,14 @@ MAX_CSV_COLUMNS = 4 * (len(LEAVES) + 1)
 MAX_CSV_CELL = 256
 
 
-def csv_rows(body: bytes) -> list[dict[str, Any]]:
+def csv_rows(body: bytes, limit: int | None = None) -> list[dict[str, Any]]:
     """One nested case object per row; dotted column names (``wheel.mass``); an empty cell
-    is absent.
+    is absent, and so is a column without a name (a trailing comma).
 
     The header is measured before anything is parsed, and every cell is bounded, so that a
-    body of a million columns or one huge cell is refused at once, in constant memory.
+    body of a million columns or one huge cell is refused at once, in constant memory; rows
+    are counted as they are read, so that more than ``limit`` of them (or of blank lines) is
+    refused without reading the rest.
     """
     head = body[: body.find(b"\n")] if b"\n" in body else body
     columns = head.count(b",") + 1
@@ -469,7 +493,7 @@ def csv_rows(body: bytes) -> list[dict[str, Any]]:
     csv.field_size_limit(MAX_CSV_CELL)  # the csv module's own bound, process-wide
     reader = csv.reader(io.StringIO(text))
     try:
-        return _rows(reader)
+        return _rows(reader, limit)
     except csv.Error as exc:  # a cell longer than MAX_CSV_CELL, a stray NUL
         raise ProblemError(
             400,
@@ -488,7 +512,7 @@ def _header(reader: Any) -> list[str]:
         header = [h.strip() for h in next(reader)]
     except StopIteration:
         raise ProblemError(400, "The CSV body has no header row.") from None
-    unknown = [h for h in header if h not in CSV_COLUMNS]
+    unknown = [h for h in header if h and h not in CSV_COLUMNS]
     if unknown:
         message = "not a case field (columns are dotted case fields, such as wheel.mass)"
         raise ProblemError(
@@ -499,19 +523,27 @@ def _header(reader: Any) -> list[str]:
                 for h in unknown[:MAX_REPORTED_ERRORS]
             ],
         )
-    twice = sorted({h for h in header if header.count(h) > 1})
+    twice = sorted({h for h in header if h and header.count(h) > 1})
     if twice:
         raise ProblemError(400, f"CSV column {twice[0]!r} comes twice in the header.")
     return header
 
 
-def _rows(reader: Any) -> list[dict[str, Any]]:
+def _rows(reader: Any, limit: int | None) -> list[dict[str, Any]]:
     header = _header(reader)
     paths = [column.split(".") for column in header]
     rows: list[dict[str, Any]] = []
+    blank = 0
     for line, row in enumerate(reader, start=2):
         if not any(cell.strip() for cell in row):
+            blank += 1
+            if limit is not None and blank > limit:
+                raise ProblemError(400, f"CSV: more than {limit} blank lines.")
             continue
+        if limit is not None and len(rows) == limit:
+            raise ProblemError(
+                413, f"cases: more than {limit} CSV rows; the limit is {limit} per request."
+            )
         if len(row) != len(header):
             raise ProblemError(
                 400, f"CSV line {line} has {len(row)} cells; the header has {len(header)}."
@@ -521,6 +553,8 @@ def _rows(reader: Any) -> list[dict[str, Any]]:
             cell = cell.strip()
             if not cell:
                 continue
+            if not column:
+                raise ProblemError(422, f"CSV line {line}: a column without a name holds {cell!r}.")
             node = nested
             for head in path[:-1]:
                 node = node.setdefault(head, {})

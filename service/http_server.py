@@ -14,6 +14,7 @@ from __future__ import annotations
 import asyncio
 from typing import Any
 
+import h11
 from uvicorn.protocols.http.h11_impl import H11Protocol
 
 
@@ -28,12 +29,23 @@ class _HeadDeadlineH11(H11Protocol):
         self._arm()
 
     def data_received(self, data: bytes) -> None:
-        between_requests = self.cycle is None or self.cycle.response_complete
-        if between_requests and self._head_deadline is None:
+        if self._awaiting_head() and self._head_deadline is None:
             self._arm()  # the first bytes of the next request on a kept-alive connection
         super().data_received(data)
-        if self.cycle is not None and not self.cycle.response_complete:
+        if not self._awaiting_head():
             self._disarm()  # the head is in: the application has the request
+
+    def on_response_complete(self) -> None:
+        super().on_response_complete()
+        # A pipelined request whose head is partly in already has its deadline from now.
+        if self._awaiting_head() and self.conn.trailing_data[0] and not self.transport.is_closing():
+            self._arm()
+
+    def _awaiting_head(self) -> bool:
+        """Between requests, the next head not yet complete (not a body still arriving)."""
+        return self.conn.their_state is h11.IDLE and (
+            self.cycle is None or self.cycle.response_complete
+        )
 
     def connection_lost(self, exc: Exception | None) -> None:
         self._disarm()

@@ -21,10 +21,12 @@ from domain.prediction import SCOPE_WARNING_TEXT, ScopeWarning, SquealPrediction
 from domain.stability import StabilityAnalysis
 from service.problems import MAX_REPORTED_ERRORS, ProblemError
 from service.schemas import (
+    AMPLITUDE_SOURCE_LABELS,
     AMPLITUDE_STATUS_LABELS,
     EFFECT_LABELS,
     REGIME_LABELS,
     WARNING_LABELS,
+    ClosedForm,
     CreepState,
     Prediction,
     Scope,
@@ -40,8 +42,8 @@ _NOT_COMPUTED = (
 )
 _DIVERGENT = (
     "the structure diverges statically instead of vibrating: the contact's friction-coupled "
-    "stiffness k_H·f (negative here) outweighs the wheel stiffness, so a mode has no "
-    "frequency and the squeal model does not apply; check wheel.stiffness and "
+    "stiffness k_H·f (negative here) makes an eigenvalue of K φ = λ M φ non-positive, so a "
+    "mode has no frequency and the squeal model does not apply; check wheel.stiffness and "
     "contact.stiffness (a real wheel is about 100 times stiffer than |k_H·f|)"
 )
 
@@ -75,6 +77,7 @@ def _labels(codes: np.ndarray[Any, Any], table: dict[int, str]) -> list[str]:
 
 _PredictionStruct = struct_for(Prediction)
 _Creep = struct_for(CreepState)
+_ClosedForm = struct_for(ClosedForm)
 _Scope = struct_for(Scope)
 _Issue = struct_for(ScopeIssue)
 _WARNING_LISTS: dict[int, list[Any]] = {}
@@ -101,10 +104,13 @@ def prediction_records(p: SquealPrediction) -> list[Any]:
         p.squeal.tolist(),
         _nullable(p.spl),
         _nullable(p.velocity_amplitude),
+        [AMPLITUDE_SOURCE_LABELS.get(code) for code in p.amplitude_source.tolist()],
         _nullable(p.velocity_amplitude_taylor),
         p.frequency.tolist(),
         p.growth_rate.tolist(),
         p.mode.tolist(),
+        p.closed_form_squeal.tolist(),
+        p.closed_form_growth_rate.tolist(),
         _labels(p.regime, REGIME_LABELS),
         _labels(p.coupling_effect, EFFECT_LABELS),
         p.modal_damping.tolist(),
@@ -112,6 +118,7 @@ def prediction_records(p: SquealPrediction) -> list[Any]:
         lin.nominal_creepage.tolist(),
         lin.slip_slope.tolist(),
         lin.sliding_slope.tolist(),
+        lin.operating_point.creep_slope.tolist(),
         p.within_creep_model.tolist(),
         _labels(p.amplitude_status, AMPLITUDE_STATUS_LABELS),
         _nullable(p.non_proportionality),
@@ -119,20 +126,28 @@ def prediction_records(p: SquealPrediction) -> list[Any]:
         p.warnings.tolist(),
         strict=True,
     )
-    P, C, S = _PredictionStruct, _Creep, _Scope
+    P, C, S, F = _PredictionStruct, _Creep, _Scope, _ClosedForm
     return [
         P(
             squeal=sq,
             spl=spl,
             velocity_amplitude=A,
+            amplitude_source=src,
             velocity_amplitude_taylor=At,
             frequency=fr,
             growth_rate=gr,
             mode=mo,
+            closed_form=F(squeal=csq, growth_rate=cgr),
             regime=rg,
             coupling_effect=ce,
             modal_damping=md,
-            creep=C(friction=mu, nominal_creepage=xo, slip_slope=k1, sliding_slope=k2),
+            creep=C(
+                friction=mu,
+                nominal_creepage=xo,
+                slip_slope=k1,
+                sliding_slope=k2,
+                local_slope=dmu,
+            ),
             scope=S(
                 within_creep_model=wi,
                 amplitude_status=st,
@@ -141,7 +156,31 @@ def prediction_records(p: SquealPrediction) -> list[Any]:
                 warnings=_warnings(w),
             ),
         )
-        for (sq, spl, A, At, fr, gr, mo, rg, ce, md, mu, xo, k1, k2, wi, st, fnp, lim, w) in columns
+        for (
+            sq,
+            spl,
+            A,
+            src,
+            At,
+            fr,
+            gr,
+            mo,
+            csq,
+            cgr,
+            rg,
+            ce,
+            md,
+            mu,
+            xo,
+            k1,
+            k2,
+            dmu,
+            wi,
+            st,
+            fnp,
+            lim,
+            w,
+        ) in columns
     ]
 
 
@@ -200,7 +239,7 @@ def _finite(x: Any) -> float | None:
 def stability_model(a: StabilityAnalysis, index: int = 0) -> Stability:
     """The /stability answer of case ``index`` of an analysed batch."""
     lin = a.linearisation
-    m = lin.modes
+    m, op = lin.modes, lin.operating_point
     i = index
     stiff = int(m.regime[i]) == Regime.STIFFNESS_COUPLING
     modes = [
@@ -226,7 +265,7 @@ def stability_model(a: StabilityAnalysis, index: int = 0) -> Stability:
             "coupling_factor": float(m.coupling_factor[i]),
             "friction": float(lin.friction[i]),
             "uncoupled_frequencies": {
-                "wheel": float(a.wheel_frequency[i]),
+                "wheel": _finite(a.wheel_frequency[i]),
                 "rail": float(a.rail_frequency[i]),
             },
             "modes": modes,
@@ -234,13 +273,26 @@ def stability_model(a: StabilityAnalysis, index: int = 0) -> Stability:
                 "growth_rates": a.exact.growth_rates[i].tolist(),
                 "frequencies": a.exact.frequencies[i].tolist(),
             },
+            "operating_point": {
+                "squeal": bool(op.pick(op.growth_rates)[i] > 0),
+                "growth_rates": op.growth_rates[i].tolist(),
+                "frequencies": op.frequencies[i].tolist(),
+                "mode": int(op.dominant[i]) + 1,
+                "friction": float(op.friction[i]),
+                "local_slope": float(op.creep_slope[i]),
+                "static_normal_force": float(op.static_normal_force[i]),
+            },
+            "closed_form": {
+                "squeal": bool(lin.growth_rates[i].max() > 0),
+                "growth_rate": float(lin.growth_rates[i].max()),
+            },
             "non_proportionality": _finite(a.non_proportionality[i]),
             "optimum": {
                 "mode_angle": _finite(opt.amplification_angle[i]),
                 "coupling_factor": _finite(opt.amplification_factor[i]),
                 "decay_mode_angle": float(opt.decay_angle[i]),
                 "decay_coupling_factor": float(opt.decay_factor[i]),
-                "max_stiffness_coupling_damping": float(a.max_stiffness_coupling_damping[i]),
+                "max_stiffness_coupling_damping": _finite(a.max_stiffness_coupling_damping[i]),
             },
         }
     )

@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import math
 from enum import IntEnum, IntFlag
-from typing import TYPE_CHECKING, Any, Literal, TypeAlias
+from typing import TYPE_CHECKING, Annotated, Any, Literal, TypeAlias
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
 from domain.batch import CASE_LAYOUT, DEFAULTED_FIELDS, WheelPosition
 from domain.coupling import CouplingEffect, Regime
-from domain.prediction import AmplitudeStatus, ScopeWarning
+from domain.prediction import AmplitudeSource, AmplitudeStatus, ScopeWarning
 from service.jobs.status import JobStatus
 
 _PI_2 = math.pi / 2
@@ -36,6 +36,8 @@ def labels(codes: type[IntEnum] | type[IntFlag]) -> dict[int, str]:
 REGIME_LABELS = labels(Regime)
 EFFECT_LABELS = labels(CouplingEffect)
 AMPLITUDE_STATUS_LABELS = labels(AmplitudeStatus)
+#: A level's source; NONE is null in an answer.
+AMPLITUDE_SOURCE_LABELS = {k: v for k, v in labels(AmplitudeSource).items() if k}
 WARNING_LABELS = labels(ScopeWarning)
 POSITION_LABELS = {int(p): p.label for p in WheelPosition}
 
@@ -43,12 +45,14 @@ if TYPE_CHECKING:  # the Literals below are built from the tables at run time
     RegimeLabel: TypeAlias = str
     EffectLabel: TypeAlias = str
     AmplitudeStatusLabel: TypeAlias = str
+    AmplitudeSourceLabel: TypeAlias = str
     WarningLabel: TypeAlias = str
     PositionLabel: TypeAlias = str
 else:
     RegimeLabel = Literal[tuple(REGIME_LABELS.values())]
     EffectLabel = Literal[tuple(EFFECT_LABELS.values())]
     AmplitudeStatusLabel = Literal[tuple(AMPLITUDE_STATUS_LABELS.values())]
+    AmplitudeSourceLabel = Literal[tuple(AMPLITUDE_SOURCE_LABELS.values())]
     WarningLabel = Literal[tuple(WARNING_LABELS.values())]
     PositionLabel = Literal[tuple(POSITION_LABELS.values())]
 
@@ -158,6 +162,17 @@ _CASE_FORMS: dict[str, Any] = {
         _complete_case(),
     ]
 }
+
+
+def _whole(value: Any) -> Any:
+    # JSON Schema's integer includes 4000.0; strict mode would refuse it, and nothing else.
+    if isinstance(value, float) and value.is_integer():
+        return int(value)
+    return value
+
+
+#: An integer field: an int, or a float with no fraction (as JSON Schema's integer).
+WholeNumber = Annotated[int, BeforeValidator(_whole)]
 
 
 class _Input(BaseModel):
@@ -313,7 +328,7 @@ class SimulationSettings(_Input):
         note=" Absent: 20 √(k_w/m_w)/2π. At least 8 √(k_w/m_w)/2π and at most 2,000,000 "
         "samples in all.",
     )
-    max_points: int = Field(
+    max_points: WholeNumber = Field(
         default=4000,
         ge=2,
         le=100_000,
@@ -341,6 +356,18 @@ class CreepState(_Output):
     nominal_creepage: float = Field(description="ξ_o = θ_A / cos θ_c [-].")
     slip_slope: float = Field(description="k_z1 used [-].")
     sliding_slope: float = Field(description="k_z2 used [-].")
+    local_slope: float = Field(
+        description="dμ/dξ of the case's creep curve at ξ_o (the de Beer curve (5), or (15) "
+        "where both slopes are given), which sets the onset: negative is falling friction [-]."
+    )
+
+
+class ClosedForm(_Output):
+    squeal: bool = Field(description="The paper's verdict: a mode of (19) grows.")
+    growth_rate: float = Field(
+        description="σ of (19) of the closed form's dominant mode, with the bilinear slope of "
+        "(35) [1/s]."
+    )
 
 
 class ScopeIssue(_Output):
@@ -365,25 +392,43 @@ class Scope(_Output):
 
 
 class Prediction(_Output):
-    squeal: bool = Field(description="The dominant mode grows.")
+    squeal: bool = Field(
+        description="The steady sliding state is unstable: the fastest exponent of (1)–(6) "
+        "linearised exactly at the operating point grows (docs/MODEL.md §4a)."
+    )
     spl: float | None = Field(
-        description="Sound pressure level (9) [dB]; null without an amplitude."
+        description="Sound pressure level (9) of velocity_amplitude [dB]; null without a level."
     )
     velocity_amplitude: float | None = Field(
-        description="Limit-cycle wheel velocity amplitude from (23) [m/s]; 0 without squeal, "
-        "null where the model has no bounded answer (see scope.amplitude_status)."
+        description="Limit-cycle wheel velocity amplitude [m/s], from the source named by "
+        "amplitude_source; 0 without squeal, null where there is no level (see "
+        "scope.amplitude_status and scope.warnings)."
+    )
+    amplitude_source: AmplitudeSourceLabel | None = Field(
+        description="What gave the level: energy_balance (23), or simulation (the nonlinear "
+        "engine, with ?amplitude=simulate); null without one."
     )
     velocity_amplitude_taylor: float | None = Field(
         description="Taylor closed form (24) of the amplitude [m/s]."
     )
-    frequency: float = Field(description="Frequency of the dominant mode [Hz].")
-    growth_rate: float = Field(description="Growth rate σ of the dominant mode (19) [1/s].")
-    mode: int = Field(description="Dominant mode, 1 (wheel branch) or 2.")
+    frequency: float = Field(
+        description="Damped frequency Im s/2π of the fastest exponent at the operating point [Hz]."
+    )
+    growth_rate: float = Field(
+        description="Growth rate Re s of the fastest exponent at the operating point [1/s]."
+    )
+    mode: int = Field(
+        description="Mode of the fastest exponent, 1 (wheel branch) or 2, numbered as the "
+        "closed-form modes."
+    )
+    closed_form: ClosedForm = Field(
+        description="The paper's closed-form verdict, the explanation of the mechanism."
+    )
     regime: RegimeLabel
     coupling_effect: EffectLabel
     modal_damping: float = Field(
-        description="System modal damping c_si of the dominant mode, c_si- under stiffness "
-        "coupling [N·s/m]."
+        description="System modal damping c_si of the closed form's dominant mode, c_si- "
+        "under stiffness coupling [N·s/m]."
     )
     creep: CreepState
     scope: Scope
@@ -394,7 +439,10 @@ class BatchResponse(_Output):
 
 
 class UncoupledFrequencies(_Output):
-    wheel: float = Field(description="ω_w/2π including the contact stiffness [Hz].")
+    wheel: float | None = Field(
+        description="ω_w/2π including the contact stiffness [Hz]; null where ω_w² ≤ 0 (the "
+        "contact's friction stiffness outweighs the wheel's own, the rail still holds it)."
+    )
     rail: float = Field(description="ω_r/2π including the contact stiffness [Hz].")
 
 
@@ -430,8 +478,24 @@ class Optimum(_Output):
     coupling_factor: float | None = Field(description="f at that angle [-].")
     decay_mode_angle: float = Field(description="q of maximum decay (27) [rad].")
     decay_coupling_factor: float = Field(description="f at that angle [-].")
-    max_stiffness_coupling_damping: float = Field(
-        description="|c_s|max of stiffness coupling at matched modes (30) [N·s/m]."
+    max_stiffness_coupling_damping: float | None = Field(
+        description="|c_s|max of stiffness coupling at matched modes (30) [N·s/m]; null where "
+        "the uncoupled wheel frequency is."
+    )
+
+
+class OperatingPointModes(_Output):
+    squeal: bool = Field(description="The fastest exponent grows: the verdict of /predict.")
+    growth_rates: list[float] = Field(
+        description="Re s of modes 1 and 2, (1)–(6) linearised at the steady state [1/s]."
+    )
+    frequencies: list[float] = Field(description="Damped frequencies Im s/2π [Hz].")
+    mode: int = Field(description="The mode of the fastest exponent, 1 or 2.")
+    friction: float = Field(description="μ(ξ_o) of the case's creep curve [-].")
+    local_slope: float = Field(description="dμ/dξ of the case's creep curve at ξ_o [-].")
+    static_normal_force: float = Field(
+        description="Dynamic normal force F_N (3) of the steady state; the creep damping acts "
+        "on N + F_N [N]."
     )
 
 
@@ -443,7 +507,15 @@ class Stability(_Output):
     friction: float = Field(description="μ(ξ_o) in the coupling terms [-].")
     uncoupled_frequencies: UncoupledFrequencies
     modes: list[Mode]
-    exact: Exact
+    exact: Exact = Field(
+        description="Exact eigenvalues of the closed form's linearisation (bilinear slope): "
+        "the cross-check of (19)."
+    )
+    operating_point: OperatingPointModes = Field(
+        description="Exact eigenvalues at the steady sliding state with the local creep slope: "
+        "the verdict."
+    )
+    closed_form: ClosedForm
     non_proportionality: float | None = Field(description="f_np (36) [-]; null when infinite.")
     optimum: Optimum
 

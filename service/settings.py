@@ -68,6 +68,18 @@ class Settings(BaseSettings):
     header_timeout: float = _duration(
         10.0, 3600, "Time a request's line and headers may take to arrive (connection closed)"
     )
+    max_simulated_cases: int = Field(
+        default=32,
+        ge=0,
+        description="Cases of one /predict request whose level ?amplitude=simulate takes from "
+        "the simulation; beyond, no level (scope warning level_not_simulated).",
+    )
+    max_simulated_duration: float = _duration(
+        10.0, 60, "Longest run ?amplitude=simulate integrates (physical time)"
+    )
+    max_simulated_seconds: float = _duration(
+        30.0, 3600, "Wall time the runs of one ?amplitude=simulate request may take"
+    )
     workers: int = Field(
         default_factory=lambda: os.cpu_count() or 1, ge=1, description="Simulation workers."
     )

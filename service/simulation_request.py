@@ -8,6 +8,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from domain.batch import CASE_LAYOUT, CaseBatch
+from domain.prediction import predict
 from domain.simulation import (
     SimulationInputError,
     check_case,
@@ -17,6 +18,7 @@ from domain.simulation import (
 from service import case_input
 from service.body_validation import BodyValidator, validated_json
 from service.problems import ProblemError, from_validation_errors
+from service.responses import require_computed
 from service.schemas import Case, SimulationRequest, SimulationSettings
 from service.settings import get_settings
 
@@ -39,7 +41,7 @@ def prepare(body: bytes) -> dict[str, Any]:
     The stored request holds the case with its preset applied, so that a job never depends
     on a preset's later values, and the sample rate the run will use.
     """
-    # Bounded checks first; the model of a body they pass costs little.
+    # Bounded checks first (members, syntax): the model of a body they pass costs little.
     validated_json(_REQUEST, body)
     try:
         request = SimulationRequest.model_validate_json(body)
@@ -49,6 +51,8 @@ def prepare(body: bytes) -> dict[str, Any]:
     resolved = case_input.resolved_case(case)
     settings = request.simulation or SimulationSettings()
     batch = case_input.batch_from_stored(resolved)
+    # A case /predict refuses (a statically divergent structure) is no simulation either.
+    require_computed(predict(batch), "")
     try:
         check_case(batch)
         rate = float(run_sample_rate(batch, settings.duration, settings.sample_rate)[0])

@@ -538,6 +538,24 @@ async def test_a_statically_divergent_structure_has_no_prediction(
     assert "wheel.stiffness" in error["message"]
 
 
+async def test_a_soft_wheel_the_rail_still_holds_is_predicted(client: httpx.AsyncClient) -> None:
+    # ω_w² < 0 (k_H f outweighs k_w) yet both eigenvalues of K φ = λ M φ are positive: the
+    # structure vibrates, so it is predicted; only the uncoupled wheel frequency is absent.
+    case = {
+        "preset": "meehan2020",
+        "wheel": {"stiffness": 1e9, "mode_angle": 0.3},
+        "rail": {"mass": 56.5, "damping": 2.2e4, "stiffness": 0},
+        "contact": {"stiffness": 1e11},
+        "creep": {"static_friction": 2},
+    }
+    assert (await post(client, "/predict", case)).status_code == 200
+    r = await post(client, "/stability", case)
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert body["uncoupled_frequencies"]["wheel"] is None
+    assert body["optimum"]["max_stiffness_coupling_damping"] is None
+
+
 async def test_a_batch_names_the_cases_without_a_prediction(client: httpx.AsyncClient) -> None:
     body = {"cases": [{"preset": "meehan2020"}, DIVERGENT, {"preset": "meehan2020"}, DIVERGENT]}
     r = await post(client, "/predict/batch", body)

@@ -270,7 +270,7 @@ def test_non_proportionality_36() -> None:
 
 def test_static_divergence_is_a_real_eigenvalue_at_or_below_zero() -> None:
     # Soft wheels on stiff contacts: k_H f < 0 at the leading outer wheel outweighs k_w in
-    # part of the batch. The oracle is numpy's eigenvalues of M⁻¹K and ω_w² written out.
+    # part of the batch. The oracle is numpy's eigenvalues of M⁻¹K.
     rng = np.random.default_rng(11)
     n = 2000
     base = random_cases(rng, n)
@@ -284,10 +284,11 @@ def test_static_divergence_is_a_real_eigenvalue_at_or_below_zero() -> None:
     M, _, K = _batch_matrices(lin)
     lam = np.linalg.eigvals(np.linalg.inv(M) @ K)
     real_non_positive = ((np.abs(lam.imag) <= 1e-9 * np.abs(lam)) & (lam.real <= 0)).any(axis=1)
-    f = lin.modes.coupling_factor
-    wheel_non_positive = batch.wheel_stiffness + batch.contact_stiffness * f <= 0
     flagged = lin.modes.statically_divergent()
-    assert 50 < flagged.sum() < n - 50  # both kinds present
-    np.testing.assert_array_equal(flagged, real_non_positive | wheel_non_positive)
+    assert 50 < flagged.sum() < n - 50
+    np.testing.assert_array_equal(flagged, real_non_positive)
+    # Where only ω_w² ≤ 0 (the wheel alone would diverge) both modes can still vibrate.
+    wheel_alone = lin.modes.wheel_frequency_squared <= 0
+    assert (wheel_alone & ~flagged).any()
     # Table 1 vibrates.
     assert not linearise(table1()).modes.statically_divergent().any()

@@ -410,6 +410,22 @@ def test_late_request_heads_are_cut_off(tmp_path: Path) -> None:
                 kept.recv(1)
             kept.sendall(b"GET /health HTTP/1.1\r\n")
             assert _closed_within(kept, 10) < 3
+        with socket.create_connection(address) as pipelined:
+            # A second head, pipelined behind the first request, has its own deadline.
+            pipelined.sendall(b"GET /health HTTP/1.1\r\nHost: x\r\n\r\nGET /heal")
+            assert _response(pipelined).startswith(b"HTTP/1.1 200")
+            assert _closed_within(pipelined, 10) < 3
+        with socket.create_connection(address) as early:
+            # Answered (415) before its body is read: the rest of the body is no late head.
+            early.sendall(
+                b"POST /predict HTTP/1.1\r\nHost: x\r\nContent-Type: text/csv\r\n"
+                b"Content-Length: 100\r\n\r\npreset"
+            )
+            assert _response(early).startswith(b"HTTP/1.1 415")
+            early.sendall(b",wheel.mass")
+            early.settimeout(1.5)
+            with pytest.raises(TimeoutError):
+                early.recv(1)
         # A request whose head arrives in time is answered as ever, byte by byte.
         with socket.create_connection(address) as steady:
             for byte in b"GET /health HTTP/1.1\r\nHost: x\r\n\r\n":

@@ -31,6 +31,14 @@ pytestmark = pytest.mark.anyio
         ({"preset": "meehan2020", "contact": {"angle": 1.5707963267948966}}, "contact.angle"),
         ({"preset": "meehan2020", "wheel": {"mass": -1}}, "wheel.mass"),
         ({"wheel": {"mass": 74.5}}, "wheel.damping"),
+        (  # statically divergent: /predict refuses it, and so does /simulate
+            {
+                "preset": "meehan2020",
+                "wheel": {"stiffness": 1e3},
+                "contact": {"stiffness": 1e11, "angle": 0.16},
+            },
+            "(body)",
+        ),
     ],
 )
 async def test_bad_simulation_input_is_422_and_creates_no_job(

@@ -61,7 +61,78 @@ def test_equations_linearise_to_the_structure_of_14(case: CaseBatch) -> None:
         dy[j] = scale[j]
         forward, backward = np.array(rhs(*dy, p)), np.array(rhs(*(-dy), p))
         jacobian[:, j] = (forward - backward) / (2 * scale[j])
-    np.testing.assert_allclose(jacobian, expected, rtol=1e-6, atol=1e-6 * np.abs(expected).max())
+    # Displacement and velocity columns each to their own scale: the creep damping is a
+    # small number beside the stiffness terms.
+    for columns in ([0, 2], [1, 3]):
+        np.testing.assert_allclose(
+            jacobian[:, columns],
+            expected[:, columns],
+            rtol=1e-6,
+            atol=1e-7 * np.abs(expected[:, columns]).max(),
+        )
+
+
+@pytest.mark.parametrize(
+    "case",
+    [
+        table1(),
+        table1(contact_angle=0.16),
+        stiffness_case(),
+        table1(sliding_direction=1.0, contact_angle=0.3),
+    ],
+    ids=["table1", "viscous", "stiffness", "inner"],
+)
+def test_the_operating_point_is_the_steady_state_of_the_equations(case: CaseBatch) -> None:
+    # The compiled equations of motion (the de Beer curve) are the oracle: at the operating
+    # point's static displacement they are at rest, and their Jacobian there, by central
+    # differences, is the operating point's first-order system.
+    op = linearise(case).operating_point
+    p = kernel_parameters(case)[0]
+    y_w, y_r = op.static_displacement[0]
+    rest = np.array(rhs(y_w, 0.0, y_r, 0.0, p))
+    np.testing.assert_allclose(
+        rest, 0.0, atol=1e-9 * float(p[Param.NORMAL_LOAD] / p[Param.WHEEL_MASS])
+    )
+    M, C, K = op.mass[0], op.damping[0], op.stiffness[0]
+    first_order = np.block(
+        [[np.zeros((2, 2)), np.eye(2)], [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]]
+    )
+    order = [0, 2, 1, 3]  # (y_w, y_r, ẏ_w, ẏ_r) to the engine's (y_w, ẏ_w, y_r, ẏ_r)
+    expected = first_order[np.ix_(order, order)]
+    state = np.array([y_w, 0.0, y_r, 0.0])
+    steps = np.array([1e-9, 1e-6, 1e-9, 1e-6])  # displacement [m], velocity [m/s]
+    jacobian = np.empty((4, 4))
+    for j in range(4):
+        dy = np.zeros(4)
+        dy[j] = steps[j]
+        forward, backward = np.array(rhs(*(state + dy), p)), np.array(rhs(*(state - dy), p))
+        jacobian[:, j] = (forward - backward) / (2 * steps[j])
+    # Displacement and velocity columns each to their own scale: the creep damping is a
+    # small number beside the stiffness terms.
+    for columns in ([0, 2], [1, 3]):
+        np.testing.assert_allclose(
+            jacobian[:, columns],
+            expected[:, columns],
+            rtol=1e-6,
+            atol=1e-7 * np.abs(expected[:, columns]).max(),
+        )
+
+
+@pytest.mark.parametrize(
+    ("attack", "closed_form"),
+    [(0.012, 1.327), (0.0281, 0.259)],
+    ids=["12-mrad", "28.1-mrad"],
+)
+def test_operating_point_growth_is_the_simulated_growth(attack: float, closed_form: float) -> None:
+    # Table 1 at θ_c = 0 (docs/MODEL.md §4a): the simulated growth is the oracle; the
+    # closed form (19) gives 1.327/s and +0.259/s there (the latter calls squeal).
+    case = table1(angle_of_attack=attack)
+    p = predict(case)
+    run = simulate(case, duration=6.0)
+    assert run is not None and run.status == "ok"
+    assert float(p.growth_rate[0]) == pytest.approx(run.growth_rate, rel=0.02, abs=0.005)
+    assert float(p.closed_form_growth_rate[0]) == pytest.approx(closed_form, abs=0.001)
+    assert bool(p.squeal[0]) == (run.growth_rate > 0) == (attack < 0.02)
 
 
 # The paper's cases, each run long enough to settle: θ_c = 0 needs the whole 3 s.

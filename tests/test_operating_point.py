@@ -1,0 +1,95 @@
+"""The exact linearisation at the operating point: its exponents against numpy's eigenvalues
+of the state matrix, the creep slope against differences of the curve, and the verdicts."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from conftest import random_cases, table1
+from domain.creep import bilinear_friction, bilinear_slopes, de_beer_friction, de_beer_slope
+from domain.prediction import ScopeWarning, linearise, predict
+
+
+def _state_eigenvalues(M: np.ndarray, C: np.ndarray, K: np.ndarray) -> np.ndarray:
+    n = M.shape[0]
+    A = np.zeros((n, 4, 4))
+    A[:, 0:2, 2:4] = np.eye(2)
+    A[:, 2:4, 0:2] = -np.linalg.solve(M, K)
+    A[:, 2:4, 2:4] = -np.linalg.solve(M, C)
+    return np.linalg.eigvals(A)
+
+
+def _matched(n: int, seed: int) -> object:
+    """Random leading outer wheels with the rail tuned to the wheel (ω_r within 2 % of
+    ω_w) and lightly damped: stiffness coupling and near-double roots, where Newton's starts
+    can meet (the fallback's cases)."""
+    rng = np.random.default_rng(seed)
+    base = random_cases(rng, n)
+    wheel = (base.wheel_stiffness / base.wheel_mass) * rng.uniform(0.98, 1.02, n)
+    return replace(
+        base,
+        sliding_direction=np.full(n, -1.0),
+        rail_vertical_mass=(base.rail_vertical_stiffness + base.contact_stiffness) / wheel,
+        rail_lateral_mass=(base.rail_lateral_stiffness + base.contact_stiffness) / wheel,
+        rail_vertical_damping=base.rail_vertical_damping * 0.05,
+        rail_lateral_damping=base.rail_lateral_damping * 0.05,
+    )
+
+
+@pytest.mark.parametrize("batch", ["random", "matched"])
+def test_exponents_are_the_eigenvalues_of_the_state_matrix(batch: str) -> None:
+    cases = (
+        random_cases(np.random.default_rng(21), 4000) if batch == "random" else _matched(4000, 22)
+    )
+    op = linearise(cases).operating_point  # type: ignore[arg-type]
+    eig = _state_eigenvalues(op.mass, op.damping, op.stiffness)
+    s = op.exponents
+    # Each exponent is an eigenvalue, the two are different eigenvalues of the upper
+    # half-plane, and the fastest is the fastest of all four.
+    # Near-double roots (matched modes) are ill-conditioned for numpy as for Newton: 1e-8.
+    tolerance = 1e-9 if batch == "random" else 1e-8
+    distance = np.abs(eig[:, :, None] - s[:, None, :]).min(axis=1)
+    assert (distance <= tolerance * np.abs(s)).all()
+    assert (s.imag > 0).all() and (np.abs(s[:, 0] - s[:, 1]) > 1e-6 * np.abs(s).max(1)).all()
+    fastest = op.pick(op.growth_rates)
+    assert (np.abs(fastest - eig.real.max(axis=1)) <= tolerance * np.abs(s).max(axis=1)).all()
+    if batch == "matched":
+        stiffness = linearise(cases).modes.regime == 2  # type: ignore[arg-type]
+        assert stiffness.mean() > 0.2  # the batch does exercise stiffness coupling
+
+
+def test_de_beer_slope_is_the_derivative_of_the_curve() -> None:
+    xi = np.concatenate([np.linspace(1e-4, 0.05, 400), -np.linspace(1e-4, 0.05, 50)])
+    args = (0.478, 2.733e5, 1000.0, 17.8)
+    h = 1e-7
+    numeric = (de_beer_friction(xi + h, *args) - de_beer_friction(xi - h, *args)) / (2 * h)
+    np.testing.assert_allclose(de_beer_slope(xi, *args), numeric, rtol=1e-6, atol=1e-6)
+    # At rest the slope is μ_s k_z3 / N: the curve's initial slope.
+    assert float(de_beer_slope(0.0, *args)) == pytest.approx(0.478 * 2.733e5 / 1000.0)
+
+
+def test_given_bilinear_slopes_make_the_bilinear_curve_the_cases() -> None:
+    case = table1(contact_angle=0.2, slip_slope=0.35, sliding_slope=-0.05)
+    op = linearise(case).operating_point
+    xi_o = 0.016 / np.cos(0.2)
+    curve = bilinear_slopes(xi_o, 0.007, 0.478, 2.733e5, 1000.0, 17.8)
+    given = replace(curve, slip_slope=np.array(0.35), sliding_slope=np.array(-0.05))
+    assert float(op.friction[0]) == pytest.approx(float(bilinear_friction(xi_o, given)))
+    assert float(op.creep_slope[0]) == pytest.approx(-0.05 / 0.007)
+    # Without them, the de Beer curve.
+    plain = linearise(table1(contact_angle=0.2)).operating_point
+    assert float(plain.creep_slope[0]) == pytest.approx(
+        float(de_beer_slope(xi_o, 0.478, 2.733e5, 1000.0, 17.8))
+    )
+
+
+def test_the_verdict_is_the_operating_points_and_disagreement_is_flagged() -> None:
+    p = predict(random_cases(np.random.default_rng(23), 20_000))
+    np.testing.assert_array_equal(p.squeal, p.growth_rate > 0)
+    np.testing.assert_array_equal(p.closed_form_squeal, p.closed_form_growth_rate > 0)
+    flagged = (p.warnings & ScopeWarning.CLOSED_FORM_DISAGREES) != 0
+    np.testing.assert_array_equal(flagged, p.squeal != p.closed_form_squeal)
+    assert 0 < flagged.sum() < 0.3 * flagged.size
