@@ -16,11 +16,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
 from domain import coupling, creep
-from domain.arrays import Array, ComplexArray
+from domain.arrays import Array, ComplexArray, floats
 from domain.batch import CaseBatch
 
 #: Newton steps on each exponent from the closed-form modes' estimate.
@@ -44,8 +45,12 @@ class OperatingPoint:
         Wheel and rail displacement of the steady sliding state [m].
     static_normal_force : numpy.ndarray
         F_N (3) there [N]; the creep damping acts on N + F_N.
-    mass, damping, stiffness : numpy.ndarray, (..., 2, 2)
-        M, C, K of the linearised equations [kg], [N·s/m], [N/m].
+    wheel_mass, rail_mass : numpy.ndarray
+        The diagonal of M [kg].
+    wheel_damping, rail_damping : numpy.ndarray
+        The diagonal of C [N·s/m], the wheel's with the creep damping μ′ (N + F_N) / V_0.
+    stiffness_entries : numpy.ndarray, (..., 4)
+        K_11, K_12, K_21, K_22 [N/m].
     exponents : numpy.ndarray, complex, (..., 2)
         s_i = σ_i + i ω_i of modes 1 and 2 (the members with ω_i ≥ 0), numbered as the
         closed-form modes of :func:`domain.coupling.modal_coupling` [1/s].
@@ -55,10 +60,29 @@ class OperatingPoint:
     creep_slope: Array
     static_displacement: Array
     static_normal_force: Array
-    mass: Array
-    damping: Array
-    stiffness: Array
+    wheel_mass: Array
+    rail_mass: Array
+    wheel_damping: Array
+    rail_damping: Array
+    stiffness_entries: Array
     exponents: ComplexArray
+
+    @property
+    def mass(self) -> Array:
+        """M, shape (..., 2, 2) [kg]."""
+        return _diagonal(self.wheel_mass, self.rail_mass)
+
+    @property
+    def damping(self) -> Array:
+        """C, shape (..., 2, 2) [N·s/m]."""
+        return _diagonal(self.wheel_damping, self.rail_damping)
+
+    @property
+    def stiffness(self) -> Array:
+        """K, shape (..., 2, 2) [N/m]."""
+        k = self.stiffness_entries
+        result: Array = k.reshape(*k.shape[:-1], 2, 2)
+        return result
 
     @property
     def growth_rates(self) -> Array:
@@ -85,7 +109,11 @@ class OperatingPoint:
 
 
 def operating_point(
-    case: CaseBatch, slip_slope: Array, sliding_slope: Array, modes: coupling.ModalCoupling
+    case: CaseBatch,
+    slip_slope: Array,
+    sliding_slope: Array,
+    structure: coupling.LinearStructure,
+    modes: coupling.ModalCoupling,
 ) -> OperatingPoint:
     """The exact linearisation of (1)–(6) about the steady sliding state.
 
@@ -95,6 +123,8 @@ def operating_point(
     slip_slope, sliding_slope : numpy.ndarray
         k_z1 and k_z2 of the case: the bilinear curve (15) is the case's creep curve where
         the case gives both (NaN in the batch means not given); else the de Beer curve (5).
+    structure : domain.coupling.LinearStructure
+        The case's structure (its rail at the contact angle, (A.1)).
     modes : domain.coupling.ModalCoupling
         The closed-form modes: their eigenvalues start the root search and number the modes.
 
@@ -154,7 +184,7 @@ def operating_point(
     k11 = c.wheel_stiffness + kH * s * sin_q
     k12 = -kH * s
     k21 = -kH * sin_q
-    k22 = c.rail_stiffness + kH
+    k22 = floats(structure.rail_stiffness) + kH
     # The steady state: K y_s = F_0 by Cramer's rule (det K = 0 only for a divergent case).
     load = -c.sliding_direction * mu * c.normal_load * cos_q
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -163,35 +193,34 @@ def operating_point(
         y_r = -k21 * load / det
     f_n = kH * (y_w * sin_q - y_r)
     c11 = c.wheel_damping + slope * (c.normal_load + f_n) / c.rolling_speed
-    shape = np.shape(k11)
-    zeros = np.zeros(shape)
-    M = np.stack(
-        [np.stack([c.wheel_mass + zeros, zeros], -1), np.stack([zeros, c.rail_mass + zeros], -1)],
-        -2,
-    )
-    C = np.stack(
-        [np.stack([c11 + zeros, zeros], -1), np.stack([zeros, c.rail_damping + zeros], -1)], -2
-    )
-    K = np.stack([np.stack([k11, k12], -1), np.stack([k21, k22], -1)], -2)
     # First-order perturbation of the closed-form modes by the damping, s ≈ i √λ_i −
     # (c_i + k_Fi Δc_11) / 2 m_i, with Δc_11 the creep damping: Newton's start.
     creep_damping = c11 - c.wheel_damping
     guess = 1j * np.sqrt(modes.eigenvalues.astype(complex)) - (
         modes.modal_damping + modes.forcing_factor * creep_damping[..., None]
     ) / (2 * modes.modal_mass)
-    exponents = _exponents(
-        c.wheel_mass, c11, k11, c.rail_mass, c.rail_damping, k22, k12 * k21, guess
+    mw, mr, cr, c11, k11, k12, k21, k22 = np.broadcast_arrays(
+        structure.wheel_mass, structure.rail_mass, structure.rail_damping, c11, k11, k12, k21, k22
     )
+    exponents = _exponents(mw, c11, k11, mr, cr, k22, k12 * k21, guess)
     return OperatingPoint(
         friction=mu,
         creep_slope=slope,
         static_displacement=np.stack([y_w, y_r], -1),
         static_normal_force=f_n,
-        mass=M,
-        damping=C,
-        stiffness=K,
+        wheel_mass=mw,
+        rail_mass=mr,
+        wheel_damping=c11,
+        rail_damping=cr,
+        stiffness_entries=np.stack([k11, k12, k21, k22], -1),
         exponents=exponents,
     )
+
+
+def _diagonal(a: Array, b: Array) -> Array:
+    out = np.zeros((*np.shape(a), 2, 2))
+    out[..., 0, 0], out[..., 1, 1] = a, b
+    return out
 
 
 def _exponents(
@@ -208,38 +237,64 @@ def _exponents(
     one from each start ``guess`` (..., 2); see :func:`operating_point`."""
     # Scaled by ω0 so that the coefficients are of order one: x = s/ω0, and the quartic is
     # Q_w(x) Q_r(x) − κ with monic quadratics Q_w = x² + a_w x + b_w, Q_r = x² + a_r x + b_r.
-    w0 = np.sqrt(np.maximum(np.abs(k11) / mw, np.abs(k22) / mr))
-    a_w, b_w = (c11 / (mw * w0))[..., None], (k11 / (mw * w0**2))[..., None]
-    a_r, b_r = (cr / (mr * w0))[..., None], (k22 / (mr * w0**2))[..., None]
-    kappa = (k12k21 / (mw * mr * w0**4))[..., None]
-    x = guess / w0[..., None]
     with np.errstate(all="ignore"):
-        for _ in range(NEWTON_STEPS):
-            q_w = (x + a_w) * x + b_w
-            q_r = (x + a_r) * x + b_r
-            dp = (2 * x + a_w) * q_r + (2 * x + a_r) * q_w
-            x = x - np.where(dp != 0, (q_w * q_r - kappa) / np.where(dp != 0, dp, 1.0), 0)
-        p = ((x + a_w) * x + b_w) * ((x + a_r) * x + b_r) - kappa
-        # Backward error: |P(x)| against Σ|a_k||x|^k of the expanded quartic's coefficients.
-        r = np.abs(x)
-        coefficients = (
-            a_w + a_r,
-            b_w + b_r + a_w * a_r,
-            a_w * b_r + a_r * b_w,
-            b_w * b_r - kappa,
-        )
-        scale = np.ones_like(r)
-        for a in coefficients:
-            scale = scale * r + np.abs(a)
-        residual = np.abs(p) / scale
-    distinct = np.abs(x[..., 0] - x[..., 1]) > 1e-6 * np.maximum(np.abs(x).max(-1), 1e-300)
-    oscillating = (x.imag > 0).all(-1)
-    good = (residual <= RESIDUAL_TOLERANCE).all(-1) & distinct & oscillating
-    s: ComplexArray = x * w0[..., None]
+        w0 = np.sqrt(np.maximum(np.abs(k11) / mw, np.abs(k22) / mr))
+        coefficients = [
+            np.ascontiguousarray(a, dtype=float).ravel()
+            for a in (
+                c11 / (mw * w0),
+                k11 / (mw * w0**2),
+                cr / (mr * w0),
+                k22 / (mr * w0**2),
+                k12k21 / (mw * mr * w0**4),
+            )
+        ]
+        x = np.ascontiguousarray((guess / w0[..., None]).reshape(-1, 2), dtype=complex)
+    a_w, b_w, a_r, b_r, kappa = coefficients
+    good = _newton(a_w, b_w, a_r, b_r, kappa, x, NEWTON_STEPS, RESIDUAL_TOLERANCE)
+    good = good.reshape(w0.shape)
+    s: ComplexArray = x.reshape(guess.shape) * w0[..., None]
     if not good.all():
-        s = s.copy()
         s[~good] = _numpy_exponents(mw, c11, k11, mr, cr, k22, k12k21, guess, ~good)
     return s
+
+
+@numba.njit(cache=True)
+def _newton(
+    a_w: Array, b_w: Array, a_r: Array, b_r: Array, kappa: Array, x: ComplexArray,
+    steps: int, tolerance: float,
+) -> NDArray[np.bool_]:  # fmt: skip
+    """Newton's method in place on both starts ``x[i]`` of each quartic
+    Q_w(x) Q_r(x) − κ; whether each case's two roots are accepted: a backward error
+    |P(x)| / Σ|a_k||x|^k within ``tolerance``, in the upper half-plane, and distinct."""
+    n = x.shape[0]
+    good = np.empty(n, dtype=np.bool_)
+    for i in range(n):
+        aw, bw, ar, br, k = a_w[i], b_w[i], a_r[i], b_r[i], kappa[i]
+        c3, c2 = aw + ar, bw + br + aw * ar
+        c1, c0 = aw * br + ar * bw, bw * br - k
+        ok = True
+        for j in range(2):
+            z = x[i, j]
+            for _ in range(steps):
+                qw = (z + aw) * z + bw
+                qr = (z + ar) * z + br
+                dp = (2 * z + aw) * qr + (2 * z + ar) * qw
+                if dp == 0:
+                    break
+                z = z - (qw * qr - k) / dp
+            p = ((z + aw) * z + bw) * ((z + ar) * z + br) - k
+            r = abs(z)
+            scale = (((r + abs(c3)) * r + abs(c2)) * r + abs(c1)) * r + abs(c0)
+            # Written to be False for NaN: such a case goes to numpy's eigenvalues.
+            if not (abs(p) <= tolerance * scale and z.imag > 0):
+                ok = False
+            x[i, j] = z
+        size = max(abs(x[i, 0]), abs(x[i, 1]), 1e-300)
+        if not abs(x[i, 0] - x[i, 1]) > 1e-6 * size:
+            ok = False
+        good[i] = ok
+    return good
 
 
 def _numpy_exponents(

@@ -202,7 +202,7 @@ def linearise(case: CaseBatch) -> Linearisation:
         modes=modes,
         effective_damping=c_eff,
         growth_rates=sigma,
-        operating_point=operating_point(c, c.slip_slope, c.sliding_slope, modes),
+        operating_point=operating_point(c, c.slip_slope, c.sliding_slope, structure, modes),
     )
 
 

@@ -23,7 +23,7 @@ from typing import Any
 
 import numba
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from domain._dop853_kernel import attempt, dense
 from domain.amplitude import sound_pressure_level
@@ -585,10 +585,15 @@ def simulate_batch(
     should_stop: Callable[[], bool] | None = None,
     max_steps: int | None = None,
     max_wall_time: float | None = None,
+    initial_displacement: ArrayLike | None = None,
 ) -> list[SimulationResult] | None:
     """Integrate every case of a batch, the cases in parallel over the cores.
 
     The same as :func:`simulate` case by case; returns None when stopped.
+    ``initial_displacement`` (shape (n, 2), y_w and y_r [m]; default 0) starts the runs
+    elsewhere than at rest, for instance at the steady sliding state of
+    :attr:`domain.operating_point.OperatingPoint.static_displacement`, so that a small
+    initial velocity is all that excites the modes.
 
     Examples
     --------
@@ -610,9 +615,20 @@ def simulate_batch(
     samples = np.empty((n, n_samples, N_CHANNELS))
     states = np.zeros((n, N_STATE))
     states[:, State.WHEEL_VELOCITY] = initial_velocity
+    if initial_displacement is not None:
+        origin = np.broadcast_to(np.asarray(initial_displacement, float).reshape(-1, 2), (n, 2))
+        states[:, State.WHEEL_DISPLACEMENT] = origin[:, 0]
+        states[:, State.RAIL_DISPLACEMENT] = origin[:, 1]
     d = State.DERIVATIVE
     for i in range(n):
-        states[i, d : d + 4] = rhs(0.0, initial_velocity, 0.0, 0.0, params[i])
+        y = states[i]
+        states[i, d : d + 4] = rhs(
+            y[State.WHEEL_DISPLACEMENT],
+            initial_velocity,
+            y[State.RAIL_DISPLACEMENT],
+            0.0,
+            params[i],
+        )
     # First step: a twentieth of the wheel period, refined at once by the error control.
     states[:, State.STEP] = 0.05 / np.sqrt(
         params[:, Param.WHEEL_STIFFNESS] / params[:, Param.WHEEL_MASS]

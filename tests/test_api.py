@@ -43,6 +43,33 @@ async def test_predict_table1(client: httpx.AsyncClient) -> None:
     assert body["scope"]["within_creep_model"] is True
 
 
+@pytest.mark.parametrize(
+    ("attack", "simulated", "closed_form"),
+    [(0.012, 1.859, 1.327), (0.0281, -0.019, 0.259)],
+    ids=["12-mrad", "28.1-mrad"],
+)
+async def test_predict_growth_is_the_simulated_growth(
+    client: httpx.AsyncClient, attack: float, simulated: float, closed_form: float
+) -> None:
+    # Source: docs/MODEL.md §4a, Table 1 at θ_c = 0: the nonlinear simulation grows at
+    # 1.859/s at 12 mrad and decays at 0.019/s at 28.1 mrad, where the closed form (19)
+    # gives 1.327/s and +0.259/s (and calls squeal). Tolerance 1 % (12 mrad), 0.003/s.
+    body = {"preset": "meehan2020", "operation": {"angle_of_attack": attack}}
+    r = (await post(client, "/predict", body)).json()
+    assert r["growth_rate"] == pytest.approx(simulated, rel=0.01, abs=0.003)
+    assert r["squeal"] is (simulated > 0)
+    assert r["closed_form"]["growth_rate"] == pytest.approx(closed_form, abs=0.001)
+    assert r["closed_form"]["squeal"] is True
+    codes = {w["code"] for w in r["scope"]["warnings"]}
+    assert ("closed_form_disagrees" in codes) is (simulated < 0)
+    if simulated < 0:
+        assert r["scope"]["amplitude_status"] == "no_squeal" and r["velocity_amplitude"] == 0
+    stability = (await post(client, "/stability", body)).json()
+    op = stability["operating_point"]
+    assert op["squeal"] is r["squeal"] and max(op["growth_rates"]) == r["growth_rate"]
+    assert stability["closed_form"] == r["closed_form"]
+
+
 async def test_predict_viscous_coupling(client: httpx.AsyncClient) -> None:
     r = await post(client, "/predict", {"preset": "meehan2020", "contact": {"angle": 0.16}})
     body = r.json()
@@ -585,3 +612,45 @@ def test_a_non_finite_output_is_never_an_answer() -> None:
     [error] = caught.value.errors or []
     assert error["field"] == "cases.1" and error["type"] == "not_computed"
     assert "no finite answer" in error["message"]
+
+
+@pytest.mark.slow  # the simulation engine
+async def test_amplitude_simulate_gives_the_stiffness_case_a_level(
+    client: httpx.AsyncClient,
+) -> None:
+    case = {"preset": "meehan2020-stiffness"}
+    plain = (await post(client, "/predict", case)).json()
+    assert plain["amplitude_source"] is None and plain["velocity_amplitude"] is None
+    r = await post(client, "/predict?amplitude=simulate", case)
+    assert r.status_code == 200, r.text
+    body = r.json()
+    # Source: Meehan (2020) §3.2, Fig. 8: the simulated amplitude approaches 0.4 m/s.
+    assert body["amplitude_source"] == "simulation"
+    assert body["velocity_amplitude"] == pytest.approx(0.4, rel=0.05)
+    assert body["spl"] == pytest.approx(20 * math.log10(body["velocity_amplitude"]) + 130)
+    assert body["scope"]["amplitude_status"] == "unbounded"  # the analytical status stays
+    # A case (23) answers keeps its energy-balance level.
+    table1 = (await post(client, "/predict?amplitude=simulate", {"preset": "meehan2020"})).json()
+    assert table1["amplitude_source"] == "energy_balance"
+
+
+@pytest.mark.slow  # the simulation engine
+async def test_simulated_levels_are_bounded_per_request(
+    client: httpx.AsyncClient, setting: Setting
+) -> None:
+    setting("max_simulated_cases", "1")
+    stiff = {"preset": "meehan2020-stiffness"}
+    body = {"cases": [stiff, {"preset": "meehan2020"}, stiff]}
+    r = await post(client, "/predict/batch?amplitude=simulate", body)
+    assert r.status_code == 200, r.text
+    first, table1, last = r.json()["results"]
+    assert first["amplitude_source"] == "simulation"
+    assert table1["amplitude_source"] == "energy_balance"
+    assert last["amplitude_source"] is None and last["velocity_amplitude"] is None
+    assert "level_not_simulated" in {w["code"] for w in last["scope"]["warnings"]}
+
+
+async def test_an_unknown_amplitude_source_is_a_422(client: httpx.AsyncClient) -> None:
+    r = await post(client, "/predict?amplitude=guess", {"preset": "meehan2020"})
+    assert r.status_code == 422 and r.headers["content-type"] == "application/problem+json"
+    assert r.json()["errors"][0]["field"] == "query.amplitude"
