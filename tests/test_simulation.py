@@ -26,6 +26,34 @@ from domain.simulation import (
 pytestmark = pytest.mark.slow
 
 
+def _assert_jacobian_is(
+    state: np.ndarray, p: np.ndarray, M: np.ndarray, C: np.ndarray, K: np.ndarray
+) -> None:
+    """The compiled right-hand side's Jacobian at ``state``, by central differences, is the
+    first-order system of M ÿ + C ẏ + K y = 0."""
+    first_order = np.block(
+        [[np.zeros((2, 2)), np.eye(2)], [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]]
+    )
+    order = [0, 2, 1, 3]  # (y_w, y_r, ẏ_w, ẏ_r) to the engine's (y_w, ẏ_w, y_r, ẏ_r)
+    expected = first_order[np.ix_(order, order)]
+    steps = np.array([1e-9, 1e-6, 1e-9, 1e-6])  # displacement [m], velocity [m/s]
+    jacobian = np.empty((4, 4))
+    for j in range(4):
+        dy = np.zeros(4)
+        dy[j] = steps[j]
+        forward, backward = np.array(rhs(*(state + dy), p)), np.array(rhs(*(state - dy), p))
+        jacobian[:, j] = (forward - backward) / (2 * steps[j])
+    # Displacement and velocity columns each to their own scale: the creep damping is a
+    # small number beside the stiffness terms.
+    for columns in ([0, 2], [1, 3]):
+        np.testing.assert_allclose(
+            jacobian[:, columns],
+            expected[:, columns],
+            rtol=1e-6,
+            atol=1e-7 * np.abs(expected[:, columns]).max(),
+        )
+
+
 @pytest.mark.parametrize(
     "case",
     [table1(), table1(contact_angle=0.16), stiffness_case(), table1(sliding_direction=1.0)],
@@ -49,27 +77,7 @@ def test_equations_linearise_to_the_structure_of_14(case: CaseBatch) -> None:
     M, C, K = (x[0] for x in structural_matrices(structure))
     C = C.copy()
     C[0, 0] += 1000.0 * slope / 17.8
-    first_order = np.block(
-        [[np.zeros((2, 2)), np.eye(2)], [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]]
-    )
-    order = [0, 2, 1, 3]  # (y_w, y_r, ẏ_w, ẏ_r) to the engine's (y_w, ẏ_w, y_r, ẏ_r)
-    expected = first_order[np.ix_(order, order)]
-    scale = np.array([1e-9, 1e-6, 1e-9, 1e-6])  # displacement [m], velocity [m/s]
-    jacobian = np.empty((4, 4))
-    for j in range(4):
-        dy = np.zeros(4)
-        dy[j] = scale[j]
-        forward, backward = np.array(rhs(*dy, p)), np.array(rhs(*(-dy), p))
-        jacobian[:, j] = (forward - backward) / (2 * scale[j])
-    # Displacement and velocity columns each to their own scale: the creep damping is a
-    # small number beside the stiffness terms.
-    for columns in ([0, 2], [1, 3]):
-        np.testing.assert_allclose(
-            jacobian[:, columns],
-            expected[:, columns],
-            rtol=1e-6,
-            atol=1e-7 * np.abs(expected[:, columns]).max(),
-        )
+    _assert_jacobian_is(np.zeros(4), p, M, C, K)
 
 
 @pytest.mark.parametrize(
@@ -93,29 +101,8 @@ def test_the_operating_point_is_the_steady_state_of_the_equations(case: CaseBatc
     np.testing.assert_allclose(
         rest, 0.0, atol=1e-9 * float(p[Param.NORMAL_LOAD] / p[Param.WHEEL_MASS])
     )
-    M, C, K = op.mass[0], op.damping[0], op.stiffness[0]
-    first_order = np.block(
-        [[np.zeros((2, 2)), np.eye(2)], [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]]
-    )
-    order = [0, 2, 1, 3]  # (y_w, y_r, ẏ_w, ẏ_r) to the engine's (y_w, ẏ_w, y_r, ẏ_r)
-    expected = first_order[np.ix_(order, order)]
     state = np.array([y_w, 0.0, y_r, 0.0])
-    steps = np.array([1e-9, 1e-6, 1e-9, 1e-6])  # displacement [m], velocity [m/s]
-    jacobian = np.empty((4, 4))
-    for j in range(4):
-        dy = np.zeros(4)
-        dy[j] = steps[j]
-        forward, backward = np.array(rhs(*(state + dy), p)), np.array(rhs(*(state - dy), p))
-        jacobian[:, j] = (forward - backward) / (2 * steps[j])
-    # Displacement and velocity columns each to their own scale: the creep damping is a
-    # small number beside the stiffness terms.
-    for columns in ([0, 2], [1, 3]):
-        np.testing.assert_allclose(
-            jacobian[:, columns],
-            expected[:, columns],
-            rtol=1e-6,
-            atol=1e-7 * np.abs(expected[:, columns]).max(),
-        )
+    _assert_jacobian_is(state, p, op.mass[0], op.damping[0], op.stiffness[0])
 
 
 @pytest.mark.parametrize(
