@@ -95,6 +95,7 @@ class Validity:
     runs: list[SimulationResult]
 
     wheel_frequency: np.ndarray
+    seed: int
 
     @property
     def simulated_growth(self) -> np.ndarray:
@@ -129,6 +130,7 @@ class Validity:
 
 
 def measure(n: int, seed: int = SEED) -> Validity:
+    """Predict and simulate ``n`` cases of :func:`plausible_cases` drawn with ``seed``."""
     batch = plausible_cases(n, seed)
     prediction = predict(batch)
     # From the steady sliding state: the start's velocity alone excites the modes.
@@ -141,7 +143,7 @@ def measure(n: int, seed: int = SEED) -> Validity:
     runs = simulate_batch(batch, duration=DURATION)
     assert growth is not None and runs is not None
     wheel = np.sqrt(batch.wheel_stiffness / batch.wheel_mass) / (2 * np.pi)
-    return Validity(prediction, growth, runs, wheel)
+    return Validity(prediction, growth, runs, wheel, seed)
 
 
 #: Wheel-velocity envelope up to which the growth run is linear [m/s]: a hundred times its
@@ -203,7 +205,7 @@ def report(v: Validity) -> str:
     p, truth = v.prediction, v.simulated_squeal
     n = truth.size
     lines = [
-        f"{n} cases, seed {SEED}; each simulated twice: {GROWTH_DURATION:g} s from "
+        f"{n} cases, seed {v.seed}; each simulated twice: {GROWTH_DURATION:g} s from "
         f"{GROWTH_START:g} m/s (the growth and the verdict), {DURATION:g} s from 0.02 m/s "
         "(the level).",
         "",

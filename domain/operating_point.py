@@ -54,6 +54,10 @@ class OperatingPoint:
     exponents : numpy.ndarray, complex, (..., 2)
         s_i = σ_i + i ω_i of modes 1 and 2 (the members with ω_i ≥ 0), numbered as the
         closed-form modes of :func:`domain.coupling.modal_coupling` [1/s].
+    non_oscillatory : numpy.ndarray of bool
+        The fastest of the four exponents is real and growing: the steady state diverges
+        without oscillating (the creep's negative damping beyond a mode's critical damping).
+        No tonal squeal; such a case has no prediction.
     """
 
     friction: Array
@@ -66,6 +70,7 @@ class OperatingPoint:
     rail_damping: Array
     stiffness_entries: Array
     exponents: ComplexArray
+    non_oscillatory: NDArray[np.bool_]
 
     @property
     def mass(self) -> Array:
@@ -202,7 +207,7 @@ def operating_point(
     mw, mr, cr, c11, k11, k12, k21, k22 = np.broadcast_arrays(
         structure.wheel_mass, structure.rail_mass, structure.rail_damping, c11, k11, k12, k21, k22
     )
-    exponents = _exponents(mw, c11, k11, mr, cr, k22, k12 * k21, guess)
+    exponents, non_oscillatory = _exponents(mw, c11, k11, mr, cr, k22, k12 * k21, guess)
     return OperatingPoint(
         friction=mu,
         creep_slope=slope,
@@ -214,6 +219,7 @@ def operating_point(
         rail_damping=cr,
         stiffness_entries=np.stack([k11, k12, k21, k22], -1),
         exponents=exponents,
+        non_oscillatory=non_oscillatory,
     )
 
 
@@ -232,9 +238,10 @@ def _exponents(
     k22: Array,
     k12k21: Array,
     guess: ComplexArray,
-) -> ComplexArray:
+) -> tuple[ComplexArray, NDArray[np.bool_]]:
     """The roots s (Im s ≥ 0) of (m_w s² + c11 s + k11)(m_r s² + c_r s + k22) = k12 k21,
-    one from each start ``guess`` (..., 2); see :func:`operating_point`."""
+    one from each start ``guess`` (..., 2), and whether the fastest of all four roots is
+    real and growing; see :func:`operating_point`."""
     # Scaled by ω0 so that the coefficients are of order one: x = s/ω0, and the quartic is
     # Q_w(x) Q_r(x) − κ with monic quadratics Q_w = x² + a_w x + b_w, Q_r = x² + a_r x + b_r.
     with np.errstate(all="ignore"):
@@ -254,9 +261,14 @@ def _exponents(
     good = _newton(a_w, b_w, a_r, b_r, kappa, x, NEWTON_STEPS, RESIDUAL_TOLERANCE)
     good = good.reshape(w0.shape)
     s: ComplexArray = x.reshape(guess.shape) * w0[..., None]
+    # Two distinct roots of the upper half-plane and their conjugates are all four: none
+    # real. Only the fallback's cases can have a real root.
+    non_oscillatory = np.zeros(w0.shape, dtype=bool)
     if not good.all():
-        s[~good] = _numpy_exponents(mw, c11, k11, mr, cr, k22, k12k21, guess, ~good)
-    return s
+        s[~good], non_oscillatory[~good] = _numpy_exponents(
+            mw, c11, k11, mr, cr, k22, k12k21, guess, ~good
+        )
+    return s, non_oscillatory
 
 
 @numba.njit(cache=True)
@@ -307,9 +319,9 @@ def _numpy_exponents(
     k12k21: Array,
     guess: ComplexArray,
     where: NDArray[np.bool_],
-) -> ComplexArray:
+) -> tuple[ComplexArray, NDArray[np.bool_]]:
     """numpy's eigenvalues of the state matrix for the cases ``where``, each start ``guess``
-    taking the nearest."""
+    taking the nearest; and whether the fastest of the four is real and growing."""
     n = int(where.sum())
     A = np.zeros((n, 4, 4))
     A[:, 0, 2] = A[:, 1, 3] = 1.0
@@ -337,4 +349,8 @@ def _numpy_exponents(
         out[:, i] = np.take_along_axis(upper, nearest[:, None], -1)[:, 0]
         upper = upper.copy()
         np.put_along_axis(upper, nearest[:, None], np.inf, -1)
-    return out
+    fastest = np.take_along_axis(
+        roots, np.argmax(np.where(np.isnan(roots.real), -np.inf, roots.real), -1)[:, None], -1
+    )[:, 0]
+    real = np.abs(fastest.imag) <= 1e-9 * np.abs(fastest)
+    return out, real & (fastest.real > 0)

@@ -55,6 +55,47 @@ class AmplitudeSource(IntEnum):
     SIMULATION = 2  #: the settled limit cycle of the nonlinear simulation
 
 
+class Unpredictable(IntEnum):
+    """Why a case has no prediction; NONE where it has one."""
+
+    NONE = 0
+    #: A real eigenvalue λ ≤ 0 of K φ = λ M φ: a mode creeps away statically
+    #: (:meth:`domain.coupling.ModalCoupling.statically_divergent`).
+    STATIC_DIVERGENCE = 1
+    #: The fastest exponent at the operating point is real and growing: the steady state
+    #: diverges without oscillating (:attr:`OperatingPoint.non_oscillatory`).
+    NON_OSCILLATORY_GROWTH = 2
+    #: The case's creep curve gives μ(ξ_o) < 0: (15) extrapolated past zero friction.
+    NEGATIVE_FRICTION = 3
+    #: An always-defined output is not finite (an overflow or a singular system).
+    NOT_FINITE = 4
+
+
+def unpredictable(lin: Linearisation, required: Sequence[Array]) -> NDArray[np.int8]:
+    """:class:`Unpredictable` codes of a linearised batch whose outputs ``required`` must be
+    finite; the first reason that applies."""
+    finite = np.ones(lin.friction.shape, dtype=bool)
+    for a in required:
+        finite &= np.isfinite(a) if a.ndim == finite.ndim else np.isfinite(a).all(axis=-1)
+    op = lin.operating_point
+    result: NDArray[np.int8] = np.select(
+        [
+            lin.modes.statically_divergent(),
+            op.non_oscillatory,
+            op.friction < 0,
+            ~finite,
+        ],
+        [
+            Unpredictable.STATIC_DIVERGENCE,
+            Unpredictable.NON_OSCILLATORY_GROWTH,
+            Unpredictable.NEGATIVE_FRICTION,
+            Unpredictable.NOT_FINITE,
+        ],
+        Unpredictable.NONE,
+    ).astype(np.int8)
+    return result
+
+
 class ScopeWarning(IntFlag):
     """Scope checks of the analytical model, docs/MODEL.md §5."""
 
@@ -71,7 +112,8 @@ class ScopeWarning(IntFlag):
     HIGH_FRICTION = 512  #: plausibility: μ_s above HIGH_FRICTION_LIMIT
     CLOSED_FORM_DISAGREES = 1024  #: the closed form (19) and the operating point disagree
     LEVEL_NOT_SIMULATED = 2048  #: a level was asked of the simulation, over its case limit
-    SIMULATION_UNSETTLED = 4096  #: the simulated run did not settle: no level
+    SIMULATION_UNSETTLED = 4096  #: the simulated run did not (or could not) settle
+    SIMULATION_REFUSED = 8192  #: the engine cannot run this case
 
 
 SCOPE_WARNING_TEXT: dict[ScopeWarning, str] = {
@@ -99,8 +141,14 @@ SCOPE_WARNING_TEXT: dict[ScopeWarning, str] = {
     "than the exact linearisation at the operating point, which decides (docs/MODEL.md §4a)",
     ScopeWarning.LEVEL_NOT_SIMULATED: "no level: the request's cases to simulate exceeded the "
     "service's limit (SQUEAL_MAX_SIMULATED_CASES); send them in smaller requests",
-    ScopeWarning.SIMULATION_UNSETTLED: "no level: the simulated run did not settle on a limit "
-    "cycle within its duration (a growth too slow, or a case beyond the engine's budget)",
+    ScopeWarning.SIMULATION_UNSETTLED: "no simulated level: the run did not settle on a limit "
+    "cycle within its duration, or its growth is too slow to settle within "
+    "SQUEAL_MAX_SIMULATED_DURATION, or the request's wall-clock budget ran out; the level is "
+    "(23)'s where it has one",
+    ScopeWarning.SIMULATION_REFUSED: "no simulated level: the engine cannot run this case (a "
+    "contact or mode angle of pi/2, more samples than a run holds, or bilinear creep slopes, "
+    "which it does not integrate: it integrates the de Beer curve); the level is (23)'s where "
+    "it has one",
 }
 
 
@@ -271,12 +319,11 @@ class SquealPrediction:
     reverse_sliding_limit: Array
     linearisation: Linearisation
 
-    def computed(self) -> NDArray[np.bool_]:
-        """Cases with a prediction: a structure that vibrates rather than diverges
-        (:meth:`domain.coupling.ModalCoupling.statically_divergent`) and every always-defined
-        output finite (the nullable ones aside).
+    def unpredictable(self) -> NDArray[np.int8]:
+        """:class:`Unpredictable` codes: why a case has no prediction (NONE where it has).
 
-        Inputs inside physical ranges can still combine to a divergent structure, an overflow
+        Inputs inside physical ranges can still combine to a divergent structure, a steady
+        state that diverges without oscillating, a negative friction coefficient, an overflow
         or a singular system; such a case has no prediction, and a caller must not read one.
         """
         lin = self.linearisation
@@ -291,10 +338,12 @@ class SquealPrediction:
             lin.slip_slope,
             lin.sliding_slope,
         )
-        finite: NDArray[np.bool_] = ~self.linearisation.modes.statically_divergent()
-        for a in required:
-            finite &= np.isfinite(a)
-        return finite
+        return unpredictable(lin, required)
+
+    def computed(self) -> NDArray[np.bool_]:
+        """Cases with a prediction (:meth:`unpredictable` is NONE)."""
+        result: NDArray[np.bool_] = self.unpredictable() == Unpredictable.NONE
+        return result
 
 
 def predict(case: CaseBatch, workers: int | None = None) -> SquealPrediction:

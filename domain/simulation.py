@@ -260,8 +260,21 @@ def check_case(batch: CaseBatch) -> None:
     """
     # q defaults to θ_c: name θ_c first.
     for name, angle in (("contact_angle", "a contact angle"), ("mode_angle", "a mode angle")):
-        if np.any(np.cos(getattr(batch, name)) <= 1e-9):
+        if np.any(~_angle_below_right(getattr(batch, name))):
             raise SimulationInputError(name, f"the simulation needs {angle} below π/2")
+
+
+def integrable(batch: CaseBatch) -> NDArray[np.bool_]:
+    """Cases :func:`check_case` lets through: cos q and cos θ_c do not vanish."""
+    result: NDArray[np.bool_] = _angle_below_right(batch.contact_angle) & _angle_below_right(
+        batch.mode_angle
+    )
+    return result
+
+
+def _angle_below_right(angle: Array) -> NDArray[np.bool_]:
+    result: NDArray[np.bool_] = np.cos(angle) > 1e-9
+    return result
 
 
 def kernel_parameters(batch: CaseBatch) -> Array:

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from domain import coupling
 from domain.arrays import Array
 from domain.batch import CaseBatch
-from domain.prediction import Linearisation, linearise
+from domain.prediction import Linearisation, Unpredictable, linearise, unpredictable
 
 
 @dataclass(frozen=True)
@@ -55,21 +55,18 @@ class StabilityAnalysis:
     optimum: coupling.OptimumAngles
     max_stiffness_coupling_damping: Array
 
-    def computed(self) -> NDArray[np.bool_]:
-        """Cases with an analysis: a structure that vibrates rather than diverges
-        (:meth:`domain.coupling.ModalCoupling.statically_divergent`) and every always-defined
-        output finite (f_np, the amplification optimum, and the uncoupled wheel frequency and
-        (30), which have no value where ω_w² ≤ 0, aside)."""
+    def unpredictable(self) -> NDArray[np.int8]:
+        """:class:`domain.prediction.Unpredictable` codes; f_np, the amplification optimum,
+        and the uncoupled wheel frequency and (30), which have no value where ω_w² ≤ 0, may
+        be undefined."""
         lin, m = self.linearisation, self.linearisation.modes
-        per_case = (
+        required = (
             lin.friction,
             m.discriminant,
             m.coupling_factor,
             self.rail_frequency,
             self.optimum.decay_angle,
             self.optimum.decay_factor,
-        )
-        per_mode = (
             m.frequency,
             m.modal_mass.real,
             m.system_modal_damping,
@@ -78,13 +75,15 @@ class StabilityAnalysis:
             lin.growth_rates,
             self.exact.growth_rates,
             self.exact.frequencies,
+            lin.operating_point.exponents.real,
+            lin.operating_point.exponents.imag,
         )
-        finite: NDArray[np.bool_] = ~m.statically_divergent()
-        for a in per_case:
-            finite &= np.isfinite(a)
-        for a in per_mode:
-            finite &= np.isfinite(a).all(axis=-1)
-        return finite
+        return unpredictable(lin, required)
+
+    def computed(self) -> NDArray[np.bool_]:
+        """Cases with an analysis (:meth:`unpredictable` is NONE)."""
+        result: NDArray[np.bool_] = self.unpredictable() == Unpredictable.NONE
+        return result
 
 
 def stability_analysis(batch: CaseBatch) -> StabilityAnalysis:

@@ -17,7 +17,7 @@ import numpy as np
 from pydantic import BaseModel
 
 from domain.coupling import Regime
-from domain.prediction import SCOPE_WARNING_TEXT, ScopeWarning, SquealPrediction
+from domain.prediction import SCOPE_WARNING_TEXT, ScopeWarning, SquealPrediction, Unpredictable
 from domain.stability import StabilityAnalysis
 from service.problems import MAX_REPORTED_ERRORS, ProblemError
 from service.schemas import (
@@ -35,35 +35,52 @@ from service.schemas import (
 )
 from service.struct_models import struct_for
 
-_NOT_COMPUTED = (
-    "the model has no finite answer for this case: its parameters are each inside their "
-    "ranges but together overflow or make the linear system singular; check their units and "
-    "magnitudes"
-)
-_DIVERGENT = (
-    "the structure diverges statically instead of vibrating: the contact's friction-coupled "
-    "stiffness k_H·f (negative here) makes an eigenvalue of K φ = λ M φ non-positive, so a "
-    "mode has no frequency and the squeal model does not apply; check wheel.stiffness and "
-    "contact.stiffness (a real wheel is about 100 times stiffer than |k_H·f|)"
-)
+#: Why a case has no prediction: the problem's type and message, by Unpredictable code.
+_UNPREDICTABLE = {
+    Unpredictable.STATIC_DIVERGENCE: (
+        "statically_divergent",
+        "the structure diverges statically instead of vibrating: the contact's "
+        "friction-coupled stiffness k_H·f (negative here) makes an eigenvalue of K φ = λ M φ "
+        "non-positive, so a mode has no frequency and the squeal model does not apply; check "
+        "wheel.stiffness and contact.stiffness (a real wheel is about 100 times stiffer than "
+        "|k_H·f|)",
+    ),
+    Unpredictable.NON_OSCILLATORY_GROWTH: (
+        "non_oscillatory_growth",
+        "the steady sliding state diverges without oscillating: the creep's negative damping "
+        "μ′(ξ_o)·N/V_0 exceeds a mode's critical damping, so the fastest exponent is real and "
+        "there is no tonal squeal to predict; check contact.normal_load, "
+        "operation.rolling_speed and the wheel's mass and stiffness",
+    ),
+    Unpredictable.NEGATIVE_FRICTION: (
+        "negative_friction",
+        "the case's bilinear creep curve (15) gives a negative friction coefficient at the "
+        "nominal creepage (creep.sliding_slope extrapolated past zero friction); check "
+        "creep.slip_slope, creep.sliding_slope and creep.critical_creep",
+    ),
+    Unpredictable.NOT_FINITE: (
+        "not_computed",
+        "the model has no finite answer for this case: its parameters are each inside their "
+        "ranges but together overflow or make the linear system singular; check their units "
+        "and magnitudes",
+    ),
+}
 
 
 def require_computed(result: SquealPrediction | StabilityAnalysis, prefix: str) -> None:
     """422 naming every case (the first :data:`MAX_REPORTED_ERRORS`) the model could not
     compute, with the reason: an answer with a non-finite number where the schema promises
     one, or a prediction for a structure that does not vibrate, is never sent."""
-    failed = np.flatnonzero(~result.computed()).tolist()
+    codes = result.unpredictable()
+    failed = np.flatnonzero(codes != Unpredictable.NONE).tolist()
     if not failed:
         return
-    divergent = result.linearisation.modes.statically_divergent()
-    errors = [
-        {
-            "field": f"{prefix}{i}" if prefix else "(body)",
-            "message": _DIVERGENT if divergent[i] else _NOT_COMPUTED,
-            "type": "statically_divergent" if divergent[i] else "not_computed",
-        }
-        for i in failed[:MAX_REPORTED_ERRORS]
-    ]
+    errors = []
+    for i in failed[:MAX_REPORTED_ERRORS]:
+        kind, message = _UNPREDICTABLE[Unpredictable(int(codes.flat[i]))]
+        errors.append(
+            {"field": f"{prefix}{i}" if prefix else "(body)", "message": message, "type": kind}
+        )
     raise ProblemError(422, f"{errors[0]['field']}: {errors[0]['message']}.", errors)
 
 

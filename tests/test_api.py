@@ -565,6 +565,39 @@ async def test_a_statically_divergent_structure_has_no_prediction(
     assert "wheel.stiffness" in error["message"]
 
 
+@pytest.mark.parametrize(
+    ("case", "kind"),
+    [
+        (  # the creep's negative damping beyond the wheel mode's critical damping
+            {
+                "preset": "meehan2020",
+                "wheel": {"stiffness": 1e8, "mass": 10},
+                "contact": {"normal_load": 1e5},
+                "creep": {"contact_parameter": 3e7},
+                "operation": {"rolling_speed": 4.3},
+            },
+            "non_oscillatory_growth",
+        ),
+        (  # (15) extrapolated past zero friction at ξ_o
+            {
+                "preset": "meehan2020",
+                "creep": {"slip_slope": 0.38, "sliding_slope": -0.5, "critical_creep": 0.002},
+            },
+            "negative_friction",
+        ),
+    ],
+    ids=["non-oscillatory", "negative-friction"],
+)
+@pytest.mark.parametrize("url", ["/predict", "/stability"])
+async def test_cases_without_a_tonal_squeal_to_predict_are_refused(
+    client: httpx.AsyncClient, url: str, case: dict, kind: str
+) -> None:
+    # The previous release answered the first with squeal at 0 Hz and a level of 103 dB.
+    r = await post(client, url, case)
+    assert r.status_code == 422, r.text
+    assert [e["type"] for e in r.json()["errors"]] == [kind]
+
+
 async def test_a_soft_wheel_the_rail_still_holds_is_predicted(client: httpx.AsyncClient) -> None:
     # ω_w² < 0 (k_H f outweighs k_w) yet both eigenvalues of K φ = λ M φ are positive: the
     # structure vibrates, so it is predicted; only the uncoupled wheel frequency is absent.
@@ -648,6 +681,46 @@ async def test_simulated_levels_are_bounded_per_request(
     assert table1["amplitude_source"] == "energy_balance"
     assert last["amplitude_source"] is None and last["velocity_amplitude"] is None
     assert "level_not_simulated" in {w["code"] for w in last["scope"]["warnings"]}
+
+
+@pytest.mark.parametrize(
+    ("case", "code"),
+    [
+        (  # the engine integrates the de Beer curve, not the case's bilinear law
+            {
+                "preset": "meehan2020-stiffness",
+                "creep": {"slip_slope": 0.38, "sliding_slope": -0.05},
+            },
+            "simulation_refused",
+        ),
+        (  # cos q = 0 divides the creepage (6)
+            {
+                "preset": "meehan2020",
+                "wheel": {"mode_angle": 1.5707963267948966, "damping": 0},
+                "rail": {"mass": 50, "damping": 0, "stiffness": 1e9},
+                "creep": {"critical_creep": 0.05},
+            },
+            "simulation_refused",
+        ),
+        (  # 12 kHz growing at 0.07/s: no run settles within 10 s, so none is started
+            {
+                "preset": "meehan2020",
+                "wheel": {"stiffness": 4.235e11, "damping": 240},
+                "creep": {"critical_creep": 0.05},
+            },
+            "simulation_unsettled",
+        ),
+    ],
+    ids=["bilinear", "right-angle", "too-slow"],
+)
+async def test_cases_the_engine_cannot_settle_keep_no_simulated_level(
+    client: httpx.AsyncClient, case: dict, code: str
+) -> None:
+    r = await post(client, "/predict?amplitude=simulate", case)
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert body["squeal"] is True and body["amplitude_source"] != "simulation"
+    assert code in {w["code"] for w in body["scope"]["warnings"]}
 
 
 async def test_an_unknown_amplitude_source_is_a_422(client: httpx.AsyncClient) -> None:

@@ -93,3 +93,32 @@ def test_the_verdict_is_the_operating_points_and_disagreement_is_flagged() -> No
     flagged = (p.warnings & ScopeWarning.CLOSED_FORM_DISAGREES) != 0
     np.testing.assert_array_equal(flagged, p.squeal != p.closed_form_squeal)
     assert 0 < flagged.sum() < 0.3 * flagged.size
+
+
+def test_a_real_growing_exponent_is_flagged_not_taken_for_squeal() -> None:
+    # Soft, light wheels under heavy loads at walking pace: the creep's negative damping
+    # exceeds a mode's critical damping in part of the batch. numpy's eigenvalues are the
+    # oracle: the flag is set exactly where the fastest of all four is real and growing.
+    rng = np.random.default_rng(31)
+    n = 3000
+    base = random_cases(rng, n)
+    cases = replace(
+        base,
+        wheel_mass=rng.uniform(5, 40, n),
+        wheel_stiffness=np.exp(rng.uniform(np.log(1e7), np.log(1e9), n)),
+        normal_load=np.exp(rng.uniform(np.log(1e4), np.log(1e6), n)),
+        contact_parameter=np.exp(rng.uniform(np.log(1e6), np.log(1e8), n)),
+        rolling_speed=rng.uniform(0.5, 5, n),
+    )
+    lin = linearise(cases)
+    op = lin.operating_point
+    eig = _state_eigenvalues(op.mass, op.damping, op.stiffness)
+    fastest = eig[np.arange(n), np.argmax(eig.real, axis=1)]
+    real_growing = (np.abs(fastest.imag) <= 1e-9 * np.abs(fastest)) & (fastest.real > 0)
+    assert 20 < real_growing.sum() < n - 20
+    np.testing.assert_array_equal(op.non_oscillatory, real_growing)
+    p = predict(cases)
+    from domain.prediction import Unpredictable
+
+    flagged = p.unpredictable() == Unpredictable.NON_OSCILLATORY_GROWTH
+    np.testing.assert_array_equal(flagged, real_growing & ~lin.modes.statically_divergent())

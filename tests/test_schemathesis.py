@@ -25,10 +25,18 @@ JUSTIFIED = (
     # Angles of exactly π/2, valid for the analytical model, divide the creepage (6) by zero:
     # the case schema is shared with /predict, where they stand.
     ("POST /simulate", "ST202", re.compile(r"needs a (contact|mode) angle below")),
-    # Fields each in range whose friction-coupled contact stiffness swamps the wheel's: the
-    # structure diverges statically and has no squeal prediction (a relation of four fields).
+    # Fields each in range that together leave no tonal squeal to predict: a structure that
+    # diverges statically, a steady state that diverges without oscillating, bilinear slopes
+    # extrapolated past zero friction (relations of several fields).
     *(
-        (operation, "ST202", re.compile(r"statically_divergent|diverges statically"))
+        (
+            operation,
+            "ST202",
+            re.compile(
+                r"statically_divergent|diverges statically|non_oscillatory_growth|"
+                r"diverges without oscillating|negative_friction|negative friction coefficient"
+            ),
+        )
         for operation in ("POST /predict", "POST /predict/batch", "POST /stability")
     ),
     # A CSV body is a string to the schema; its header names the fields.

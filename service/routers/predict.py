@@ -8,6 +8,7 @@ response schema instead.
 
 from __future__ import annotations
 
+import threading
 from typing import Literal
 
 from fastapi import APIRouter, Query, Request
@@ -28,6 +29,7 @@ router = APIRouter(prefix="/predict", tags=["predict"])
 
 
 Level = Literal["energy_balance", "simulate"]
+_SIMULATING = threading.Lock()
 _LEVEL = Query(
     "energy_balance",
     description="Where a squealing case gets its level: energy_balance, (23) where it applies; "
@@ -42,13 +44,16 @@ def _prediction(batch: CaseBatch, level: Level, prefix: str) -> SquealPrediction
     require_computed(prediction, prefix)
     if level == "simulate":
         settings = get_settings()
-        prediction = with_simulated_levels(
-            prediction,
-            batch,
-            settings.max_simulated_cases,
-            settings.max_simulated_duration,
-            settings.max_simulated_seconds,
-        )
+        # One request's runs at a time: they use every core, and their histories are what
+        # bounds their memory.
+        with _SIMULATING:
+            prediction = with_simulated_levels(
+                prediction,
+                batch,
+                settings.max_simulated_cases,
+                settings.max_simulated_duration,
+                settings.max_simulated_seconds,
+            )
     return prediction
 
 
