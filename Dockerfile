@@ -6,15 +6,16 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
     SQUEAL_HOST=0.0.0.0 \
     SQUEAL_PORT=8000 \
     SQUEAL_DATA_DIR=/data \
-    NUMBA_CACHE_DIR=/data/numba-cache
+    NUMBA_CACHE_DIR=/opt/numba-cache
 
 WORKDIR /app
 COPY pyproject.toml README.md ./
 COPY domain ./domain
 COPY service ./service
 COPY tools ./tools
-RUN pip install --no-cache-dir . && useradd --create-home squeal && mkdir -p /data \
-    && chown squeal /data
+# The kernels compiled into the image: a container is ready in seconds, not after a compile.
+RUN pip install --no-cache-dir . && squeal warmup && chmod -R a+rX /opt/numba-cache \
+    && useradd --create-home squeal && mkdir -p /data && chown squeal /data
 USER squeal
 VOLUME ["/data"]
 EXPOSE 8000

@@ -108,6 +108,7 @@ def _serve(args: argparse.Namespace) -> int:
     from service.http_server import http_protocol
     from service.jobs import readiness
     from service.jobs.huey_app import job_queue, recover
+    from service.jobs.worker_process import load_kernels
 
     settings = get_settings()
     workers = args.workers or settings.workers
@@ -119,6 +120,9 @@ def _serve(args: argparse.Namespace) -> int:
     requeued = recover()
     if requeued:
         print(f"squeal: {requeued} queued or interrupted job(s) queued again", file=sys.stderr)
+    # The operating point's kernel loaded before the first request (the engine's, which
+    # starts a thread pool, only after the fork, at the first ?amplitude=simulate).
+    load_kernels(engine=False)
     consumer = multiprocessing.get_context("fork").Process(
         target=_workers, args=(job_queue().huey, workers, sock), name="squeal-workers"
     )
@@ -137,6 +141,15 @@ def _serve(args: argparse.Namespace) -> int:
         if consumer.is_alive():
             consumer.kill()
         lock.close()
+    return 0
+
+
+def _warmup(args: argparse.Namespace) -> int:
+    """Compile the kernels into their on-disk cache, so that no start and no first job waits
+    for the compiler (make serve, make test and the Dockerfile run it after installing)."""
+    from service.jobs.worker_process import load_kernels
+
+    print(f"squeal: kernels compiled or loaded in {load_kernels():.1f} s", file=sys.stderr)
     return 0
 
 
@@ -280,6 +293,8 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--workers", type=int, help="simulation worker processes")
     serve.add_argument("--log-level", default="info")
     serve.set_defaults(func=_serve)
+    warmup = sub.add_parser("warmup", help="compile the kernels into their on-disk cache")
+    warmup.set_defaults(func=_warmup)
     predict = sub.add_parser("predict", help="predict one case and print it as JSON")
     _case_arguments(predict)
     predict.set_defaults(func=_predict)

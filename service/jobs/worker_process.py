@@ -19,6 +19,9 @@ from service.jobs.readiness import mark_ready
 
 log = logging.getLogger("squeal.jobs")
 
+#: Seconds between two looks at the queue by an idle worker.
+POLL_INTERVAL = 0.02
+
 
 def die_with_parent() -> None:
     """Ask Linux to SIGKILL this process when its parent dies (a killed service leaves no
@@ -31,16 +34,37 @@ def die_with_parent() -> None:
         ctypes.CDLL(name).prctl(pr_set_pdeathsig, signal.SIGKILL)
 
 
-def warm_up() -> None:
-    """Load (or, the first time, compile and cache on disk) the simulation kernel."""
+def load_kernels(engine: bool = True) -> float:
+    """Load (or, the first time, compile and cache on disk) the compiled kernels: the
+    operating point's and, with ``engine``, the engine's for one run and for a batch; the
+    seconds it took.
+
+    The batch kernel starts numba's thread pool, which a forked child cannot use: a process
+    that forks workers afterwards loads the operating point's kernel alone.
+    """
     from domain.batch import CaseBatch
     from domain.parameters import MEEHAN2020
-    from domain.simulation import simulate
+    from domain.prediction import predict
+    from domain.simulation import simulate, simulate_batch
 
     started = time.perf_counter()
-    simulate(CaseBatch.from_case(MEEHAN2020), duration=1e-3)
+    predict(CaseBatch.from_case(MEEHAN2020))
+    if engine:
+        simulate(CaseBatch.from_case(MEEHAN2020), duration=1e-3)
+        simulate_batch(CaseBatch.from_case(MEEHAN2020, contact_angle=[0.0, 0.1]), duration=1e-3)
+    return time.perf_counter() - started
+
+
+def warm_up() -> None:
+    """A worker's start: its kernels loaded and a short job's whole path run once (its
+    imports, validators and kernel specialisations), then ready."""
+    from service.jobs.runner import run_request
+    from service.simulation_request import prepare
+
+    took = load_kernels()
+    run_request(prepare(b'{"preset": "meehan2020", "simulation": {"duration": 0.001}}'))
     mark_ready()
-    log.info("simulation kernel ready in %.2f s", time.perf_counter() - started)
+    log.info("simulation kernel ready in %.2f s", took)
 
 
 class _Consumer(Consumer):
@@ -70,7 +94,10 @@ def run_consumer(huey: Huey, workers: int) -> None:
         workers=workers,
         worker_type="process",
         periodic=False,
-        initial_delay=0.05,
-        max_delay=0.5,
+        # A constant short poll instead of Huey's back-off to 0.5 s: a job submitted to idle
+        # workers starts within POLL_INTERVAL (measured: about 0.4 % of a core, idle).
+        initial_delay=POLL_INTERVAL,
+        backoff=1.0,
+        max_delay=POLL_INTERVAL,
     )
     consumer.run()
