@@ -9,9 +9,7 @@ at most that much of the client's own wait.
 from __future__ import annotations
 
 import os
-import socket
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -20,6 +18,10 @@ from pathlib import Path
 import httpx
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from bench.predict import serving  # noqa: E402
+
 JOB = {"preset": "meehan2020", "simulation": {"duration": 0.1}}
 
 
@@ -57,38 +59,11 @@ def _job(client: httpx.Client) -> float:
 
 
 def main() -> None:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    env = {**os.environ, "SQUEAL_DATA_DIR": tempfile.mkdtemp(), "SQUEAL_WORKERS": "2"}
+    env = {"SQUEAL_DATA_DIR": tempfile.mkdtemp(), "SQUEAL_WORKERS": "2"}
     started = time.perf_counter()
-    server = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "service.cli",
-            "serve",
-            "--port",
-            str(port),
-            "--log-level",
-            "warning",
-        ],
-        cwd=ROOT,
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    try:
-        client = httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=30)
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline:
-            try:
-                if client.get("/ready").status_code == 200:
-                    break
-            except httpx.TransportError:
-                pass
-            time.sleep(0.01)
+    with serving(env, poll=0.01, quiet=True) as server:
         ready = time.perf_counter() - started
+        client = httpx.Client(base_url=f"http://127.0.0.1:{server.port}", timeout=30)
         first = _job(client)
         workers = _children(server.pid)
         time.sleep(3)
@@ -100,9 +75,6 @@ def main() -> None:
             time.sleep(3)  # idle: the workers are waiting on the queue
             after_idle.append(_job(client))
         back_to_back = [_job(client) for _ in range(20)]
-    finally:
-        server.terminate()
-        server.wait(30)
     ms = 1e3
     print("| measure | result |")
     print("|---|---|")

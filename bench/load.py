@@ -62,7 +62,8 @@ async def _drive(port: int, path: str, body: bytes, concurrency: int) -> list[fl
 
 
 def main() -> None:
-    with serving() as port:
+    with serving() as server:
+        port = server.port
         one = json.dumps({"preset": "meehan2020", "contact": {"angle": 0.16}}).encode()
         batch = json.dumps({"cases": [MEEHAN2020] * BATCH}).encode()
         rows = []

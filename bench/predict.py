@@ -16,7 +16,7 @@ import sys
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import fields
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import httpx
@@ -97,9 +97,20 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
+@dataclass(frozen=True)
+class Running:
+    """A started service: its port and process id."""
+
+    port: int
+    pid: int
+
+
 @contextmanager
-def serving() -> Iterator[int]:
-    """A real `squeal serve` on a free loopback port, once ready; yields the port.
+def serving(
+    env: dict[str, str] | None = None, poll: float = 0.1, quiet: bool = False
+) -> Iterator[Running]:
+    """A real `squeal serve` on a free loopback port, once ready (``/ready`` asked every
+    ``poll`` s); ``env`` is added to the environment, ``quiet`` silences its output.
 
     Ready, not merely up: workers compiling the simulation kernel on a fresh checkout (about
     20 s of both cores) would otherwise share the machine with the figures measured here."""
@@ -116,6 +127,9 @@ def serving() -> Iterator[int]:
             "warning",
         ],
         cwd=ROOT,
+        env={**os.environ, **(env or {})},
+        stdout=subprocess.DEVNULL if quiet else None,
+        stderr=subprocess.DEVNULL if quiet else None,
     )
     try:
         deadline = time.monotonic() + 180
@@ -127,15 +141,18 @@ def serving() -> Iterator[int]:
                 pass
             if time.monotonic() > deadline:
                 raise RuntimeError("the service did not become ready")
-            time.sleep(0.1)
-        yield port
+            time.sleep(poll)
+        yield Running(port, server.pid)
     finally:
         server.terminate()
         server.wait(10)
 
 
 def http_figures() -> dict[str, float]:
-    with serving() as port, httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=60) as client:
+    with (
+        serving() as server,
+        httpx.Client(base_url=f"http://127.0.0.1:{server.port}", timeout=60) as client,
+    ):
         one = orjson.dumps({"preset": "meehan2020", "contact": {"angle": 0.16}})
         headers = {"content-type": "application/json"}
         for _ in range(50):
