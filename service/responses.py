@@ -6,8 +6,6 @@ Formatting only: every number comes from :mod:`domain.prediction` or
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from operator import attrgetter
 from typing import Any
@@ -224,28 +222,39 @@ def _csv_columns(model: type[BaseModel], prefix: str = "") -> list[str]:
 CSV_COLUMNS = tuple(_csv_columns(Prediction))
 
 
-_ROW = attrgetter(*CSV_COLUMNS[:-1])
+_GETTERS = [attrgetter(column) for column in CSV_COLUMNS[:-1]]
 if CSV_COLUMNS[-1] != "scope.warnings":
     raise ImportError("records_csv writes the scope warnings as the last column")
 
 
-def _csv_row(record: Any) -> list[Any]:
-    # Booleans as true/false, absent numbers as empty cells, the warnings as ';'-joined codes.
-    row: list[Any] = [
-        ("true" if v else "false") if v.__class__ is bool else ("" if v is None else v)
-        for v in _ROW(record)
-    ]
-    row.append(";".join(w.code for w in record.scope.warnings))
-    return row
-
-
 def records_csv(records: list[Any]) -> bytes:
-    """Flatten records to CSV with dotted columns; warnings as ';'-joined codes."""
-    out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(CSV_COLUMNS)
-    writer.writerows(map(_csv_row, records))
-    return out.getvalue().encode()
+    """Flatten records to CSV with dotted columns: booleans as true/false, absent numbers as
+    empty cells, numbers as Python writes them (as the csv module would), the warnings as
+    ';'-joined codes.
+
+    Column by column rather than through the csv module: no cell needs quoting (numbers,
+    labels and codes hold no comma, quote or newline), and one pass per column is about
+    twice as fast as the module's row writer.
+    """
+    columns = [
+        [
+            "" if v is None else "true" if v is True else "false" if v is False else str(v)
+            for v in map(get, records)
+        ]
+        for get in _GETTERS
+    ]
+    # The warning lists are shared between records of the same flags: join each once.
+    joined: dict[int, str] = {}
+    codes = []
+    for record in records:
+        warnings = record.scope.warnings
+        text = joined.get(id(warnings))
+        if text is None:
+            text = joined[id(warnings)] = ";".join(w.code for w in warnings)
+        codes.append(text)
+    columns.append(codes)
+    lines = [",".join(CSV_COLUMNS), *map(",".join, zip(*columns, strict=True))]
+    return ("\n".join(lines) + "\n").encode()
 
 
 def _finite(x: Any) -> float | None:
