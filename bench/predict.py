@@ -148,6 +148,57 @@ def serving(
         server.wait(10)
 
 
+@contextmanager
+def trivial_server() -> Iterator[int]:
+    """bench/trivial_app.py on the service's server stack, on a free port; yields the port."""
+    port = free_port()
+    code = (
+        "import uvicorn; from service.http_server import http_protocol; "
+        f"uvicorn.run('bench.trivial_app:app', port={port}, log_level='warning', "
+        "http=http_protocol(10.0), timeout_keep_alive=5)"
+    )
+    server = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT)
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                httpx.post(f"http://127.0.0.1:{port}/trivial", timeout=1)
+                break
+            except httpx.TransportError:
+                if time.monotonic() > deadline:
+                    raise RuntimeError("the trivial server did not start") from None
+                time.sleep(0.1)
+        yield port
+    finally:
+        server.terminate()
+        server.wait(10)
+
+
+def against_trivial() -> dict[str, float]:
+    """p50 of /predict and of the trivial endpoint, in alternate blocks of 100 requests
+    (1,000 each), so that both see the same minutes of the machine."""
+    one = orjson.dumps({"preset": "meehan2020", "contact": {"angle": 0.16}})
+    headers = {"content-type": "application/json"}
+    with (
+        serving() as server,
+        trivial_server() as trivial,
+        httpx.Client(base_url=f"http://127.0.0.1:{server.port}", timeout=60) as service,
+        httpx.Client(base_url=f"http://127.0.0.1:{trivial}", timeout=60) as baseline,
+    ):
+        timings: dict[str, list[float]] = {"predict": [], "trivial": []}
+        targets = (("predict", service, "/predict"), ("trivial", baseline, "/trivial"))
+        for _name, client, path in targets:
+            for _ in range(50):
+                client.post(path, content=one, headers=headers)
+        for _ in range(10):
+            for name, client, path in targets:
+                for _ in range(100):
+                    t = time.perf_counter()
+                    client.post(path, content=one, headers=headers)
+                    timings[name].append(time.perf_counter() - t)
+    return {name: statistics.median(v) * 1e3 for name, v in timings.items()}
+
+
 def http_figures() -> dict[str, float]:
     with (
         serving() as server,
@@ -219,6 +270,13 @@ def main() -> None:
         f"| `/predict` latency p50 / p99 (1,000 sequential, keep-alive) | "
         f"{h['p50_ms']:.2f} ms / {h['p99_ms']:.2f} ms | p50 <= 5 ms | "
         f"{ok(h['p50_ms'] <= GOALS['p50_ms'])} |"
+    )
+    t = against_trivial()
+    ratio = t["trivial"] / t["predict"]
+    print(
+        f"| `/predict` against a trivial endpoint, p50 (concurrency 1, alternate blocks) | "
+        f"{t['predict']:.2f} ms against {t['trivial']:.2f} ms: {ratio:.0%} of its throughput | "
+        f">= 50 % | {ok(ratio >= 0.5)} |"
     )
     print(
         f"| `/predict/batch`, 10,000 full JSON cases ({h['body_mb']:.1f} MB) | "
