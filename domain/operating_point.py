@@ -14,7 +14,7 @@ References
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numba
 import numpy as np
@@ -207,7 +207,8 @@ def operating_point(
     mw, mr, cr, c11, k11, k12, k21, k22 = np.broadcast_arrays(
         structure.wheel_mass, structure.rail_mass, structure.rail_damping, c11, k11, k12, k21, k22
     )
-    exponents, non_oscillatory = _exponents(mw, c11, k11, mr, cr, k22, k12 * k21, guess)
+    quartic = _Quartic(mw, c11, k11, mr, cr, k22, k12 * k21)
+    exponents, non_oscillatory = _exponents(quartic, guess)
     return OperatingPoint(
         friction=mu,
         creep_slope=slope,
@@ -229,31 +230,39 @@ def _diagonal(a: Array, b: Array) -> Array:
     return out
 
 
-def _exponents(
-    mw: Array,
-    c11: Array,
-    k11: Array,
-    mr: Array,
-    cr: Array,
-    k22: Array,
-    k12k21: Array,
-    guess: ComplexArray,
-) -> tuple[ComplexArray, NDArray[np.bool_]]:
-    """The roots s (Im s ≥ 0) of (m_w s² + c11 s + k11)(m_r s² + c_r s + k22) = k12 k21,
-    one from each start ``guess`` (..., 2), and whether the fastest of all four roots is
-    real and growing; see :func:`operating_point`."""
+@dataclass(frozen=True)
+class _Quartic:
+    """(m_w s² + c11 s + k11)(m_r s² + c_r s + k22) − k12 k21 of every case, its coefficient
+    arrays of one shape (broadcast by :func:`operating_point`)."""
+
+    mw: Array
+    c11: Array
+    k11: Array
+    mr: Array
+    cr: Array
+    k22: Array
+    k12k21: Array
+
+    def take(self, where: NDArray[np.bool_]) -> _Quartic:
+        """The cases ``where``, one-dimensional."""
+        return _Quartic(*(getattr(self, f.name)[where] for f in fields(self)))
+
+
+def _exponents(q: _Quartic, guess: ComplexArray) -> tuple[ComplexArray, NDArray[np.bool_]]:
+    """The roots s (Im s ≥ 0) of the quartic, one from each start ``guess`` (..., 2), and
+    whether the fastest of all four roots is real and growing; see :func:`operating_point`."""
     # Scaled by ω0 so that the coefficients are of order one: x = s/ω0, and the quartic is
     # Q_w(x) Q_r(x) − κ with monic quadratics Q_w = x² + a_w x + b_w, Q_r = x² + a_r x + b_r.
     with np.errstate(all="ignore"):
-        w0 = np.sqrt(np.maximum(np.abs(k11) / mw, np.abs(k22) / mr))
+        w0 = np.sqrt(np.maximum(np.abs(q.k11) / q.mw, np.abs(q.k22) / q.mr))
         coefficients = [
             np.ascontiguousarray(a, dtype=float).ravel()
             for a in (
-                c11 / (mw * w0),
-                k11 / (mw * w0**2),
-                cr / (mr * w0),
-                k22 / (mr * w0**2),
-                k12k21 / (mw * mr * w0**4),
+                q.c11 / (q.mw * w0),
+                q.k11 / (q.mw * w0**2),
+                q.cr / (q.mr * w0),
+                q.k22 / (q.mr * w0**2),
+                q.k12k21 / (q.mw * q.mr * w0**4),
             )
         ]
         x = np.ascontiguousarray((guess / w0[..., None]).reshape(-1, 2), dtype=complex)
@@ -265,9 +274,7 @@ def _exponents(
     # real. Only the fallback's cases can have a real root.
     non_oscillatory = np.zeros(w0.shape, dtype=bool)
     if not good.all():
-        s[~good], non_oscillatory[~good] = _numpy_exponents(
-            mw, c11, k11, mr, cr, k22, k12k21, guess, ~good
-        )
+        s[~good], non_oscillatory[~good] = _numpy_exponents(q.take(~good), guess[~good])
     return s, non_oscillatory
 
 
@@ -309,43 +316,26 @@ def _newton(
     return good
 
 
-def _numpy_exponents(
-    mw: Array,
-    c11: Array,
-    k11: Array,
-    mr: Array,
-    cr: Array,
-    k22: Array,
-    k12k21: Array,
-    guess: ComplexArray,
-    where: NDArray[np.bool_],
-) -> tuple[ComplexArray, NDArray[np.bool_]]:
-    """numpy's eigenvalues of the state matrix for the cases ``where``, each start ``guess``
-    taking the nearest; and whether the fastest of the four is real and growing."""
-    n = int(where.sum())
+def _numpy_exponents(q: _Quartic, guess: ComplexArray) -> tuple[ComplexArray, NDArray[np.bool_]]:
+    """numpy's eigenvalues of the state matrix of one-dimensional cases, each start
+    ``guess`` (n, 2) taking the nearest; and whether the fastest of the four is real and
+    growing."""
+    n = q.mw.size
     A = np.zeros((n, 4, 4))
     A[:, 0, 2] = A[:, 1, 3] = 1.0
-    k12k21_w = np.broadcast_to(k12k21, where.shape)[where]
-    k11_w, k22_w = (
-        np.broadcast_to(k11, where.shape)[where],
-        np.broadcast_to(k22, where.shape)[where],
-    )
-    mw_w, mr_w = np.broadcast_to(mw, where.shape)[where], np.broadcast_to(mr, where.shape)[where]
-    c11_w, cr_w = np.broadcast_to(c11, where.shape)[where], np.broadcast_to(cr, where.shape)[where]
     # K12 K21 is all the roots depend on: K12 = k12k21, K21 = 1 gives the same quartic.
-    A[:, 2, 0], A[:, 2, 1], A[:, 2, 2] = -k11_w / mw_w, -k12k21_w / mw_w, -c11_w / mw_w
-    A[:, 3, 0], A[:, 3, 1], A[:, 3, 3] = -1.0 / mr_w, -k22_w / mr_w, -cr_w / mr_w
+    A[:, 2, 0], A[:, 2, 1], A[:, 2, 2] = -q.k11 / q.mw, -q.k12k21 / q.mw, -q.c11 / q.mw
+    A[:, 3, 0], A[:, 3, 1], A[:, 3, 3] = -1.0 / q.mr, -q.k22 / q.mr, -q.cr / q.mr
     # A case whose matrices overflowed has no roots: NaN, which computed() refuses.
     finite = np.isfinite(A).all(axis=(1, 2))
     roots = np.full((n, 4), np.nan + 0j)
     roots[finite] = np.linalg.eigvals(A[finite])
-    start = np.broadcast_to(guess, (*where.shape, 2))[where]
     # Each mode takes the root nearest its start among those of the upper half-plane (a real
     # root stands for itself: a divergent or overdamped mode).
     upper = np.where(roots.imag >= 0, roots, np.inf)
     out = np.empty((n, 2), complex)
     for i in range(2):
-        nearest = np.argmin(np.abs(upper - start[:, i, None]), axis=-1)
+        nearest = np.argmin(np.abs(upper - guess[:, i, None]), axis=-1)
         out[:, i] = np.take_along_axis(upper, nearest[:, None], -1)[:, 0]
         upper = upper.copy()
         np.put_along_axis(upper, nearest[:, None], np.inf, -1)
