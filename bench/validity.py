@@ -138,7 +138,7 @@ def measure(n: int, seed: int = SEED) -> Validity:
         batch,
         duration=GROWTH_DURATION,
         initial_velocity=GROWTH_START,
-        initial_displacement=prediction.linearisation.operating_point.static_displacement,
+        initial_displacement=prediction.static_displacement,
     )
     runs = simulate_batch(batch, duration=DURATION)
     assert growth is not None and runs is not None

@@ -1,5 +1,7 @@
 """Limit-cycle squeal amplitude (22)–(24) and sound pressure level (9).
 
+Each equation is a compiled scalar function of one case.
+
 References
 ----------
 .. [1] P. A. Meehan, "Prediction of wheel squeal noise under mode coupling",
@@ -11,45 +13,42 @@ References
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
-from domain.arrays import Array, floats
+from domain.compiled import equation, kernel
+from domain.creep import nominal_creepage
 
-#: Iteration cap of the vectorised Newton solve of (23); it converges in two or three.
+#: Iteration cap of the Newton solve of (23); it converges in two or three.
 _NEWTON_ITERATIONS = 40
+#: (−1)^((n−1)/2) / n! for n = 19, 17, …, 3: the odd Taylor series of sin y − y, by Horner.
+_SERIES = tuple((-1.0) ** ((n - 1) // 2) / math.factorial(n) for n in range(19, 1, -2))
 
 
-@dataclass(frozen=True)
-class ModalCreep:
-    """What the energy balance of a squealing mode needs: the mode and the bilinear curve.
-
-    Attributes
-    ----------
-    system_modal_damping : array_like
-        c_si [N·s/m].
-    forcing_factor : array_like
-        k_Fi [-].
-    slip_slope, sliding_slope : array_like
-        k_z1, k_z2 [-].
-    contact_parameter : array_like
-        Analytical contact parameter k_z3a = N/ξ_c [N].
-    rolling_speed : array_like
-        V_0 [m/s].
-    """
-
-    system_modal_damping: ArrayLike
-    forcing_factor: ArrayLike
-    slip_slope: ArrayLike
-    sliding_slope: ArrayLike
-    contact_parameter: ArrayLike
-    rolling_speed: ArrayLike
-
-
-def energy_balance_ratio(mode: ModalCreep) -> Array:
+@equation
+def energy_balance_ratio(
+    system_modal_damping: float,
+    forcing_factor: float,
+    slip_slope: float,
+    sliding_slope: float,
+    contact_parameter: float,
+    rolling_speed: float,
+) -> float:
     r"""Right-hand side R of the limit-cycle energy balance (23) [-].
+
+    Parameters
+    ----------
+    system_modal_damping : float
+        c_si of the squealing mode [N·s/m].
+    forcing_factor : float
+        k_Fi [-].
+    slip_slope, sliding_slope : float
+        k_z1, k_z2 [-].
+    contact_parameter : float
+        Analytical contact parameter k_z3a = N/ξ_c [N].
+    rolling_speed : float
+        V_0 [m/s].
 
     Notes
     -----
@@ -58,70 +57,75 @@ def energy_balance_ratio(mode: ModalCreep) -> Array:
         R = \frac{2π (V_0 c_{si} + k_{Fi} k_{z2} k_{z3a})}{k_{Fi} k_{z3a} (k_{z1} - k_{z2})}
 
     R ≥ 0: no squeal; −π < R < 0: a limit cycle; R ≤ −π: none within the bilinear model.
+    A zero denominator gives ±inf or NaN, which no limit cycle has.
 
     Examples
     --------
     Table 1 at θ_c = 0:
 
-    >>> TABLE1 = ModalCreep(103.0, 1.0, 0.3801, -0.0301, 1000 / 0.007, 17.8)
-    >>> print(f"{energy_balance_ratio(TABLE1):.4f}")
+    >>> print(f"{energy_balance_ratio(103.0, 1.0, 0.3801, -0.0301, 1000 / 0.007, 17.8):.4f}")
     -0.2645
 
     References
     ----------
     .. [1] Meehan (2020), eq. (23).
     """
-    kF, kz3 = floats(mode.forcing_factor), floats(mode.contact_parameter)
-    kz1, kz2 = floats(mode.slip_slope), floats(mode.sliding_slope)
-    V0, c_s = floats(mode.rolling_speed), floats(mode.system_modal_damping)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        result: Array = 2 * np.pi * (V0 * c_s + kF * kz2 * kz3) / (kF * kz3 * (kz1 - kz2))
-    return result
+    kF, kz3 = forcing_factor, contact_parameter
+    numerator = 2.0 * math.pi * (rolling_speed * system_modal_damping + kF * sliding_slope * kz3)
+    denominator = kF * kz3 * (slip_slope - sliding_slope)
+    if denominator == 0:
+        return math.nan if numerator == 0 else math.copysign(math.inf, numerator)
+    return numerator / denominator
 
 
-def _sin_minus_identity(y: Array) -> Array:
+@equation
+def _sin_minus_identity(y: float) -> float:
     """sin y − y without the cancellation of small y (odd Taylor series below y = 1)."""
+    if y >= 1.0:
+        return math.sin(y) - y
     y2 = y * y
-    series = np.zeros_like(y)
-    for n in range(19, 1, -2):  # coefficients (−1)^((n−1)/2) / n!, n = 19 … 3, by Horner
-        series = series * y2 + (-1.0) ** ((n - 1) // 2) / math.factorial(n)
-    result: Array = np.where(y < 1.0, series * y2 * y, np.sin(y) - y)
-    return result
+    series = 0.0
+    for coefficient in _SERIES:
+        series = series * y2 + coefficient
+    return series * y2 * y
 
 
-def _fit_initial_phase() -> NDArray[np.float64]:
+@kernel
+def _phase_samples(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(−(sin 2x − 2x))^{1/3} at every x: the data of the starting polynomial's fit."""
+    out = np.empty_like(x)
+    for i in range(x.size):
+        out[i] = np.cbrt(-_sin_minus_identity(2.0 * x[i]))
+    return out
+
+
+def _fit_initial_phase() -> tuple[float, ...]:
     """Coefficients of x ≈ u P(u²), u = (−R)^{1/3}, fitted once over the whole range of (23).
 
     x(u) is analytic and odd on [0, π^{1/3}] (R ≈ −4x³/3 near 0, and the slope of the left side
     stays −4 at π/2), so a polynomial start is good to about 1e-9 and two Newton steps finish.
     """
     x = np.linspace(0.0, np.pi / 2, 4001)[1:]
-    u = np.cbrt(-_sin_minus_identity(2 * x))
-    coefficients: NDArray[np.float64] = np.polynomial.polynomial.polyfit(u**2, x / u, 14)
-    return coefficients
-
-
-def _initial_phase(u: Array) -> Array:
-    guess: Array = np.clip(
-        u * np.polynomial.polynomial.polyval(u**2, _INITIAL_PHASE), 0.0, np.pi / 2
-    )
-    return guess
+    u = _phase_samples(x)
+    coefficients = np.polynomial.polynomial.polyfit(u**2, x / u, 14)
+    return tuple(float(c) for c in coefficients[::-1])  # highest power first, for Horner
 
 
 _INITIAL_PHASE = _fit_initial_phase()
 
 
-def critical_phase(ratio: ArrayLike) -> Array:
+@equation
+def critical_phase(ratio: float) -> float:
     r"""Solve sin(2x) − 2x = R for x = ω_i t_c ∈ (0, π/2), equation (23).
 
     Parameters
     ----------
-    ratio : array_like
+    ratio : float
         R [-].
 
     Returns
     -------
-    numpy.ndarray
+    float
         x [rad]; NaN where −π < R < 0 does not hold (no squeal, or no bounded limit cycle).
 
     Notes
@@ -129,46 +133,41 @@ def critical_phase(ratio: ArrayLike) -> Array:
     The left side falls monotonically from 0 to −π on (0, π/2) (its derivative is −4 sin² x)
     and is concave there, so the root is unique and Newton's method converges to it from a
     start near it. The start is a polynomial in u = (−R)^{1/3}, fitted once at import to the
-    exact relation (good to about 1e-9 rad); the whole batch then takes Newton steps, each
-    only on the elements not yet converged, until every step is below a few ulp.
+    exact relation (good to about 1e-9 rad); Newton steps follow until a step is below a few
+    ulp.
 
     Examples
     --------
-    >>> x = critical_phase([-0.2645, -4.0])  # the second has no bounded limit cycle
-    >>> x.round(4)
-    array([0.5973,    nan])
-    >>> print(f"{np.sin(2 * x[0]) - 2 * x[0]:.4f}")
-    -0.2645
+    >>> x = critical_phase(-0.2645)
+    >>> print(f"{x:.4f} {math.sin(2 * x) - 2 * x:.4f}")
+    0.5973 -0.2645
+    >>> critical_phase(-4.0)  # no bounded limit cycle
+    nan
 
     References
     ----------
     .. [1] Meehan (2020), eq. (23).
     """
-    R = floats(ratio)
-    valid = (R < 0) & (-np.pi < R)
-    result: Array = np.full(R.shape, np.nan)
-    r = R[valid]
-    x = _initial_phase(np.cbrt(-r))
-    active = np.arange(r.size)
-    # Iterate only the elements not yet converged: most settle in three or four steps.
+    if not (ratio < 0 and -math.pi < ratio):
+        return math.nan
+    u = float(np.cbrt(-ratio))
+    u2 = u * u
+    poly = 0.0
+    for coefficient in _INITIAL_PHASE:
+        poly = poly * u2 + coefficient
+    x = min(max(u * poly, 0.0), math.pi / 2)
     for _ in range(_NEWTON_ITERATIONS):
-        xa, ra = x[active], r[active]
-        step = (_sin_minus_identity(2 * xa) - ra) / (-4 * np.sin(xa) ** 2)
-        xa = np.minimum(xa - step, np.pi / 2)
-        x[active] = xa
-        active = active[np.abs(step) > 16 * np.finfo(float).eps * xa]
-        if active.size == 0:
+        step = (_sin_minus_identity(2.0 * x) - ratio) / (-4.0 * math.sin(x) ** 2)
+        x = min(x - step, math.pi / 2)
+        if not abs(step) > 16 * 2.220446049250313e-16 * x:
             break
-    result[valid] = x
-    return result
+    return x
 
 
+@equation
 def attack_margin(
-    angle_of_attack: ArrayLike,
-    contact_angle: ArrayLike,
-    critical_creep: ArrayLike,
-    mode_angle: ArrayLike,
-) -> Array:
+    angle_of_attack: float, contact_angle: float, critical_creep: float, mode_angle: float
+) -> float:
     r"""Δθ_A = (θ_A / cos θ_c − ξ_c) cos q, equation (23) [rad].
 
     Examples
@@ -180,29 +179,27 @@ def attack_margin(
     ----------
     .. [1] Meehan (2020), eqs. (23), (24).
     """
-    result: Array = (
-        floats(angle_of_attack) / np.cos(floats(contact_angle)) - floats(critical_creep)
-    ) * np.cos(floats(mode_angle))
-    return result
+    return (nominal_creepage(angle_of_attack, contact_angle) - critical_creep) * math.cos(
+        mode_angle
+    )
 
 
-def velocity_amplitude(
-    ratio: ArrayLike, rolling_speed: ArrayLike, attack_margin: ArrayLike
-) -> Array:
+@equation
+def velocity_amplitude(ratio: float, rolling_speed: float, attack_margin: float) -> float:
     r"""Limit-cycle wheel velocity amplitude from the energy balance, equation (23) [m/s].
 
     Parameters
     ----------
-    ratio : array_like
+    ratio : float
         R of (23) [-].
-    rolling_speed : array_like
+    rolling_speed : float
         V_0 [m/s].
-    attack_margin : array_like
+    attack_margin : float
         Δθ_A [rad].
 
     Returns
     -------
-    numpy.ndarray
+    float
         A_ω = V_0 Δθ_A / cos x with sin 2x − 2x = R; NaN outside −π < R < 0.
 
     Examples
@@ -216,13 +213,22 @@ def velocity_amplitude(
     ----------
     .. [1] Meehan (2020), eq. (23).
     """
-    x = critical_phase(ratio)
-    result: Array = floats(rolling_speed) * floats(attack_margin) / np.cos(x)
-    return result
+    return rolling_speed * attack_margin / math.cos(critical_phase(ratio))
 
 
-def velocity_amplitude_taylor(mode: ModalCreep, attack_margin: ArrayLike) -> Array:
+@equation
+def velocity_amplitude_taylor(
+    system_modal_damping: float,
+    forcing_factor: float,
+    slip_slope: float,
+    sliding_slope: float,
+    contact_parameter: float,
+    rolling_speed: float,
+    attack_margin: float,
+) -> float:
     r"""Closed-form Taylor approximation of the squeal amplitude, equation (24) [m/s].
+
+    Parameters are those of :func:`energy_balance_ratio` and the margin Δθ_A [rad].
 
     Notes
     -----
@@ -237,36 +243,36 @@ def velocity_amplitude_taylor(mode: ModalCreep, attack_margin: ArrayLike) -> Arr
 
     Examples
     --------
-    >>> TABLE1 = ModalCreep(103.0, 1.0, 0.3801, -0.0301, 1000 / 0.007, 17.8)
-    >>> print(f"{velocity_amplitude_taylor(TABLE1, 0.009):.4f} m/s")  # (23) gives 0.1937 m/s
+    >>> A = velocity_amplitude_taylor(103.0, 1.0, 0.3801, -0.0301, 1000 / 0.007, 17.8, 0.009)
+    >>> print(f"{A:.4f} m/s")  # (23) gives 0.1937 m/s
     0.1919 m/s
 
     References
     ----------
     .. [1] Meehan (2020), eq. (24); Meehan & Liu (2018).
     """
-    kz1, kz2 = floats(mode.slip_slope), floats(mode.sliding_slope)
-    V0 = floats(mode.rolling_speed)
-    sliding_damping = floats(mode.forcing_factor) * kz2 * floats(mode.contact_parameter) / V0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        c_sys = (floats(mode.system_modal_damping) + sliding_damping) / sliding_damping
-        k_z12 = 1 - kz1 / kz2
-        phase = np.cbrt(3 * np.pi * c_sys / (2 * k_z12))
-    ok = (c_sys > 0) & (k_z12 > 0) & (phase < np.pi / 2)
-    result: Array = np.where(
-        ok, V0 * floats(attack_margin) / np.cos(np.where(ok, phase, 0.0)), np.nan
-    )
-    return result
+    sliding_damping = forcing_factor * sliding_slope * contact_parameter / rolling_speed
+    if sliding_damping == 0 or sliding_slope == 0:
+        return math.nan
+    c_sys = (system_modal_damping + sliding_damping) / sliding_damping
+    k_z12 = 1.0 - slip_slope / sliding_slope
+    if not (c_sys > 0 and k_z12 > 0):
+        return math.nan
+    phase = float(np.cbrt(3.0 * math.pi * c_sys / (2.0 * k_z12)))
+    if not phase < math.pi / 2:
+        return math.nan
+    return rolling_speed * attack_margin / math.cos(phase)
 
 
-def sound_pressure_level(velocity_amplitude: ArrayLike, spl_offset: ArrayLike) -> Array:
+@equation
+def sound_pressure_level(velocity_amplitude: float, spl_offset: float) -> float:
     r"""Sound pressure level of the squealing wheel, equation (9) [dB].
 
     Parameters
     ----------
-    velocity_amplitude : array_like
+    velocity_amplitude : float
         Wheel velocity amplitude A_ω [m/s].
-    spl_offset : array_like
+    spl_offset : float
         SPL_const, the radiation and transmission constant [dB] (130 dB in the paper).
 
     Notes
@@ -275,26 +281,28 @@ def sound_pressure_level(velocity_amplitude: ArrayLike, spl_offset: ArrayLike) -
 
     Examples
     --------
-    >>> sound_pressure_level([0.2, 1.0, 0.0], 130.0).round(2)  # no amplitude: no level
-    array([116.02, 130.  ,    nan])
+    >>> print(f"{sound_pressure_level(0.2, 130.0):.2f} dB")
+    116.02 dB
+    >>> sound_pressure_level(0.0, 130.0)  # no amplitude: no level
+    nan
 
     References
     ----------
     .. [1] Meehan (2020), eq. (9).
     """
-    A = floats(velocity_amplitude)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        result: Array = np.where(A > 0, 20 * np.log10(np.where(A > 0, A, 1.0)) + spl_offset, np.nan)
-    return result
+    if not velocity_amplitude > 0:
+        return math.nan
+    return 20.0 * math.log10(velocity_amplitude) + spl_offset
 
 
+@equation
 def reverse_sliding_limit(
-    angle_of_attack: ArrayLike,
-    contact_angle: ArrayLike,
-    critical_creep: ArrayLike,
-    rolling_speed: ArrayLike,
-    mode_angle: ArrayLike,
-) -> Array:
+    angle_of_attack: float,
+    contact_angle: float,
+    critical_creep: float,
+    rolling_speed: float,
+    mode_angle: float,
+) -> float:
     r"""Largest velocity amplitude that keeps the creep out of reverse full sliding [m/s].
 
     Notes
@@ -311,8 +319,8 @@ def reverse_sliding_limit(
     ----------
     .. [1] Meehan (2020), §3.2.
     """
-    V0 = floats(rolling_speed)
-    result: Array = (
-        floats(angle_of_attack) * V0 / np.cos(floats(contact_angle)) + floats(critical_creep) * V0
-    ) * np.cos(floats(mode_angle))
-    return result
+    return (
+        (nominal_creepage(angle_of_attack, contact_angle) + critical_creep)
+        * rolling_speed
+        * math.cos(mode_angle)
+    )

@@ -22,7 +22,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from domain import columns
 from domain.arrays import Array
+from domain.elementwise import elementwise
 from domain.rail import rail_at_contact_angle
 
 
@@ -212,26 +214,44 @@ class CaseBatch:
         """The batch shape."""
         return self.wheel_mass.shape
 
+    def columns(self) -> Columns:
+        """The fields as one-dimensional arrays in the order of :mod:`domain.columns`, what the
+        compiled batch loops take (views: the arrays are contiguous)."""
+        return tuple(getattr(self, name).ravel() for name in _FIELD_NAMES)
+
     @property
     def rail_mass(self) -> Array:
         """m_r at the contact angle (A.1) [kg]."""
-        return rail_at_contact_angle(
-            self.rail_vertical_mass, self.rail_lateral_mass, self.contact_angle
-        )
+        result: Array = elementwise(
+            rail_at_contact_angle, self.rail_vertical_mass, self.rail_lateral_mass,
+            self.contact_angle,
+        )  # fmt: skip
+        return result
 
     @property
     def rail_damping(self) -> Array:
         """c_r at the contact angle (A.1) [N·s/m]."""
-        return rail_at_contact_angle(
-            self.rail_vertical_damping, self.rail_lateral_damping, self.contact_angle
-        )
+        result: Array = elementwise(
+            rail_at_contact_angle, self.rail_vertical_damping, self.rail_lateral_damping,
+            self.contact_angle,
+        )  # fmt: skip
+        return result
 
     @property
     def rail_stiffness(self) -> Array:
         """k_r at the contact angle (A.1) [N/m]."""
-        return rail_at_contact_angle(
-            self.rail_vertical_stiffness, self.rail_lateral_stiffness, self.contact_angle
-        )
+        result: Array = elementwise(
+            rail_at_contact_angle, self.rail_vertical_stiffness, self.rail_lateral_stiffness,
+            self.contact_angle,
+        )  # fmt: skip
+        return result
 
 
 _FIELD_NAMES = tuple(f.name for f in fields(CaseBatch))
+
+
+if tuple(getattr(columns, n.upper()) for n in _FIELD_NAMES) != tuple(range(len(_FIELD_NAMES))):
+    raise ImportError("domain.columns must number the fields of CaseBatch in their order")
+
+#: A batch's fields as the compiled loops take them: one-dimensional float arrays.
+Columns = tuple[Array, ...]

@@ -2,10 +2,10 @@
 
 The linearised structure (12)–(14), its closed-form eigen solution (25), the system modal
 damping (20)/(21), the coupling regimes (26)/(28), their optima (27)/(30), the single rail
-parameter models (31)–(33), the non-proportionality factor (36) and the exact complex
-eigenvalue cross-check of Meehan (2020).
+parameter models (31)–(33) and the non-proportionality factor (36) of Meehan (2020).
 
-Every function broadcasts over numpy arrays: one call evaluates a whole batch of cases.
+Each equation is a compiled scalar function of one case; :class:`ModalCoupling` holds a
+batch's closed-form modes as the batch loops of :mod:`domain.prediction` write them.
 
 References
 ----------
@@ -15,13 +15,17 @@ References
 
 from __future__ import annotations
 
+import cmath
+import math
 from dataclasses import dataclass
 from enum import IntEnum
+from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
-from domain.arrays import Array, CodeArray, ComplexArray, floats
+from domain.arrays import Array, CodeArray, ComplexArray
+from domain.compiled import equation, kernel
 
 
 class Regime(IntEnum):
@@ -40,23 +44,24 @@ class CouplingEffect(IntEnum):
     DECAYING = 2
 
 
+@equation
 def coupling_factor(
-    mode_angle: ArrayLike, friction: ArrayLike, sliding_direction: ArrayLike
-) -> tuple[Array, Array]:
+    mode_angle: float, friction: float, sliding_direction: float
+) -> tuple[float, float]:
     r"""Friction-weighted projection s and coupling factor f(μ, q), docs/MODEL.md §3.
 
     Parameters
     ----------
-    mode_angle : array_like
+    mode_angle : float
         Angle q between the wheel mode direction and the contact plane [rad].
-    friction : array_like
+    friction : float
         Nominal friction coefficient μ(ξ_o) [-].
-    sliding_direction : array_like
+    sliding_direction : float
         d_w: +1 leading inner wheel, −1 leading outer wheel [-].
 
     Returns
     -------
-    s, f : numpy.ndarray
+    s, f : float
         s = sin q + d_w μ cos q and f = s sin q [-].
 
     Examples
@@ -71,50 +76,33 @@ def coupling_factor(
     ----------
     .. [1] Meehan (2020), eqs. (14) and (25).
     """
-    q = floats(mode_angle)
-    s = np.sin(q) + floats(sliding_direction) * floats(friction) * np.cos(q)
-    return s, s * np.sin(q)
+    sin_q = math.sin(mode_angle)
+    s = sin_q + sliding_direction * friction * math.cos(mode_angle)
+    return s, s * sin_q
 
 
-@dataclass(frozen=True)
-class LinearStructure:
-    """The wheel and rail modes coupled through the contact, linearised with μ frozen (14).
+@equation
+def stiffness_matrix(
+    wheel_stiffness: float,
+    rail_stiffness: float,
+    contact_stiffness: float,
+    mode_angle: float,
+    friction: float,
+    sliding_direction: float,
+) -> tuple[float, float, float, float]:
+    r"""The (non-symmetric) stiffness matrix of the linearised structure, equation (14) [N/m].
 
-    Attributes
+    Parameters
     ----------
-    wheel_mass, wheel_damping, wheel_stiffness : array_like
-        Wheel modal m_w [kg], c_w [N·s/m], k_w [N/m].
-    rail_mass, rail_damping, rail_stiffness : array_like
-        Rail modal m_r [kg], c_r [N·s/m], k_r [N/m] in the contact direction.
-    contact_stiffness : array_like
-        Hertzian contact stiffness k_H [N/m].
-    mode_angle : array_like
-        q [rad].
-    friction : array_like
-        Nominal friction coefficient μ(ξ_o) [-].
-    sliding_direction : array_like
-        d_w [-]: +1 leading inner, −1 leading outer wheel.
-    """
-
-    wheel_mass: ArrayLike
-    wheel_damping: ArrayLike
-    wheel_stiffness: ArrayLike
-    rail_mass: ArrayLike
-    rail_damping: ArrayLike
-    rail_stiffness: ArrayLike
-    contact_stiffness: ArrayLike
-    mode_angle: ArrayLike
-    friction: ArrayLike
-    sliding_direction: ArrayLike
-
-
-def structural_matrices(structure: LinearStructure) -> tuple[Array, Array, Array]:
-    r"""Mass, damping and (non-symmetric) stiffness matrices of the linearised structure (14).
+    wheel_stiffness, rail_stiffness, contact_stiffness : float
+        k_w, k_r (in the contact direction), k_H [N/m].
+    mode_angle, friction, sliding_direction : float
+        q [rad], μ [-], d_w [-].
 
     Returns
     -------
-    M, C, K : numpy.ndarray
-        Shape ``(..., 2, 2)`` in [kg], [N·s/m], [N/m], coordinates (y_w, y_r).
+    K11, K12, K21, K22 : float
+        Entries in coordinates (y_w, y_r).
 
     Notes
     -----
@@ -124,133 +112,122 @@ def structural_matrices(structure: LinearStructure) -> tuple[Array, Array, Array
 
     Examples
     --------
-    >>> structure = LinearStructure(74.5, 103.0, 3.57e9, 56.5, 2.2e4, 2.7e9, 1.12e9,
-    ...                             0.16, 0.330, -1.0)
-    >>> M, C, K = structural_matrices(structure)
-    >>> (K / 1e9).round(4)  # non-symmetric: friction
-    array([[ 3.5403,  0.1864],
-           [-0.1784,  3.82  ]])
+    >>> K = stiffness_matrix(3.57e9, 2.7e9, 1.12e9, 0.16, 0.330, -1.0)
+    >>> print(" ".join(f"{k / 1e9:.4f}" for k in K))  # non-symmetric: friction
+    3.5403 0.1864 -0.1784 3.8200
 
     References
     ----------
     .. [1] Meehan (2020), eq. (14).
     """
-    x = structure
-    s, f = coupling_factor(x.mode_angle, x.friction, x.sliding_direction)
-    kH = floats(x.contact_stiffness)
-    shape = np.broadcast_shapes(*(np.shape(getattr(x, n)) for n in x.__dataclass_fields__))
-    M = np.zeros((*shape, 2, 2))
-    C = np.zeros((*shape, 2, 2))
-    K = np.empty((*shape, 2, 2))
-    M[..., 0, 0], M[..., 1, 1] = x.wheel_mass, x.rail_mass
-    C[..., 0, 0], C[..., 1, 1] = x.wheel_damping, x.rail_damping
-    K[..., 0, 0] = floats(x.wheel_stiffness) + kH * f
-    K[..., 0, 1] = -kH * s
-    K[..., 1, 0] = -kH * np.sin(floats(x.mode_angle))
-    K[..., 1, 1] = floats(x.rail_stiffness) + kH
-    return M, C, K
+    s, f = coupling_factor(mode_angle, friction, sliding_direction)
+    kH = contact_stiffness
+    return wheel_stiffness + kH * f, -kH * s, -kH * math.sin(mode_angle), rail_stiffness + kH
 
 
-@dataclass(frozen=True)
-class ModalCoupling:
-    """Closed-form modal solution of the coupled wheel–rail structure, (12), (20), (21), (25).
+class ClosedFormModes(NamedTuple):
+    """The closed-form modal solution of one case, (12), (18), (20), (21), (25).
 
-    Arrays have the batch shape, with a trailing axis of length 2 (mode 1, mode 2) where noted.
-
-    Attributes
-    ----------
-    s, coupling_factor : numpy.ndarray
-        s = sin q + d_w μ cos q and f = s sin q [-].
-    wheel_frequency_squared, rail_frequency_squared : numpy.ndarray
-        Uncoupled ω_w², ω_r² including the contact stiffness [rad²/s²].
-    discriminant : numpy.ndarray
-        D of (25) [rad⁴/s⁴].
-    regime : numpy.ndarray of int8
-        :class:`Regime` codes.
-    eigenvalues : numpy.ndarray, complex, (..., 2)
-        λ_1, λ_2 of K φ = λ M φ [rad²/s²].
-    eigenvector_components, left_eigenvector_components : numpy.ndarray, complex, (..., 2)
-        (p_1, p_2) and (pL_1, pL_2): φ_1 = [1, p_1], φ_2 = [p_2, 1], ψ_1 = [1, pL_1],
-        ψ_2 = [pL_2, 1]. :attr:`right` and :attr:`left` assemble the vectors.
-    modal_mass, modal_damping, modal_stiffness : numpy.ndarray, complex, (..., 2)
-        m_i = ψ_iᵀ M φ_i [kg], c_i = ψ_iᵀ C φ_i [N·s/m], k_i = λ_i m_i [N/m] (12).
-    forcing_factor : numpy.ndarray, complex, (..., 2)
-        k_Fi = ψ_i,w φ_i,w (18): 1 for mode 1 [-].
-    system_modal_damping : numpy.ndarray, (..., 2)
-        c_si (20), or c_si− of (21) under stiffness coupling [N·s/m].
-    system_modal_damping_pair : numpy.ndarray, (..., 2, 2)
-        (c_si−, c_si+) of (21); both equal c_si under viscous coupling [N·s/m].
+    Mode 1 is the wheel branch; φ_1 = [1, p_1], φ_2 = [p_2, 1], ψ_1 = [1, pL_1],
+    ψ_2 = [pL_2, 1].
     """
 
-    s: Array
-    coupling_factor: Array
-    wheel_frequency_squared: Array
-    rail_frequency_squared: Array
-    discriminant: Array
-    regime: CodeArray
-    eigenvalues: ComplexArray
-    eigenvector_components: ComplexArray
-    left_eigenvector_components: ComplexArray
-    modal_mass: ComplexArray
-    modal_damping: ComplexArray
-    modal_stiffness: ComplexArray
-    forcing_factor: ComplexArray
-    system_modal_damping: Array
-    system_modal_damping_pair: Array
-
-    def statically_divergent(self) -> NDArray[np.bool_]:
-        """Cases whose structure diverges statically instead of vibrating: a real eigenvalue
-        λ_i ≤ 0 of K φ = λ M φ (D ≥ 0).
-
-        The friction-coupled contact stiffness k_H f of (12) is negative for f < 0; where it
-        makes an eigenvalue non-positive, a mode creeps away without oscillating. (17)–(24)
-        assume oscillating modes, so such a case has no squeal prediction. (ω_w² ≤ 0 alone
-        is not divergence: the rail's coupling can still hold both modes.) With realistic
-        stiffnesses |k_H f| is a few percent of k_w.
-        """
-        divergent: NDArray[np.bool_] = (self.discriminant >= 0) & (
-            self.eigenvalues.real.min(axis=-1) <= 0
-        )
-        return divergent
-
-    @property
-    def right(self) -> ComplexArray:
-        """Right eigenvectors φ_i, shape (..., 2, 2), ``[..., i, :]`` = (wheel, rail)."""
-        return _vectors(self.eigenvector_components)
-
-    @property
-    def left(self) -> ComplexArray:
-        """Left eigenvectors ψ_i, shape (..., 2, 2), ``[..., i, :]`` = (wheel, rail)."""
-        return _vectors(self.left_eigenvector_components)
-
-    @property
-    def frequency(self) -> Array:
-        """Undamped modal frequencies Re(√λ_i)/2π [Hz], shape (..., 2)."""
-        result: Array = np.sqrt(self.eigenvalues).real / (2 * np.pi)
-        return result
+    s: float  #: sin q + d_w μ cos q [-]
+    coupling_factor: float  #: f = s sin q [-]
+    wheel_frequency_squared: float  #: uncoupled ω_w² with the contact stiffness [rad²/s²]
+    rail_frequency_squared: float  #: uncoupled ω_r² with the contact stiffness [rad²/s²]
+    discriminant: float  #: D of (25) [rad⁴/s⁴]
+    regime: int  #: a :class:`Regime` code
+    eigenvalue_1: complex  #: λ_1 of K φ = λ M φ [rad²/s²]
+    eigenvalue_2: complex  #: λ_2 [rad²/s²]
+    eigenvector_1: complex  #: p_1 [-]
+    eigenvector_2: complex  #: p_2 [-]
+    left_eigenvector_1: complex  #: pL_1 [-]
+    left_eigenvector_2: complex  #: pL_2 [-]
+    modal_mass_1: complex  #: m_1 = ψ_1ᵀ M φ_1 [kg]
+    modal_mass_2: complex  #: m_2 [kg]
+    modal_damping_1: complex  #: c_1 = ψ_1ᵀ C φ_1 [N·s/m]
+    modal_damping_2: complex  #: c_2 [N·s/m]
+    forcing_factor_2: complex  #: k_F2 = pL_2 p_2 (18); k_F1 = 1 [-]
+    system_modal_damping_1: tuple[float, float]  #: (c_s1−, c_s1+) of (21), or c_s1 twice [N·s/m]
+    system_modal_damping_2: tuple[float, float]  #: (c_s2−, c_s2+) [N·s/m]
+    statically_divergent: bool  #: a real eigenvalue λ_i ≤ 0: see :func:`modal_coupling`
 
 
-def _vectors(components: ComplexArray) -> ComplexArray:
-    one = np.ones_like(components[..., 0])
-    return np.stack(
-        [np.stack([one, components[..., 0]], -1), np.stack([components[..., 1], one], -1)], -2
-    )
+@equation
+def system_modal_damping(
+    modal_mass: complex, modal_damping: complex, eigenvalue: complex, discriminant: float
+) -> tuple[float, float]:
+    r"""(c_si−, c_si+): c_si of (20) twice for D ≥ 0, the pair of (21) for D < 0 [N·s/m].
+
+    Notes
+    -----
+    Under stiffness coupling, with x = c_i / 2m_i and k_i/m_i = λ_i (12),
+
+    .. math::
+
+        c_{si±} = 2 \operatorname{Re}(m_i)\, \operatorname{Re}\left(x ± \sqrt{x^2 - λ_i}\right)
+        \quad (21)
+
+    with the factor 2 Re(m_i) of docs/MODEL.md's *Reading*; the smaller is c_si−.
+
+    Examples
+    --------
+    >>> system_modal_damping(74.5 + 0j, 103.0 + 0j, 4.8e7 + 0j, 1.0)  # viscous: c_si = Re c_i
+    (103.0, 103.0)
+
+    References
+    ----------
+    .. [1] Meehan (2020), eqs. (20), (21).
+    """
+    if not discriminant < 0:
+        return modal_damping.real, modal_damping.real
+    x = modal_damping / (2.0 * modal_mass)
+    root = cmath.sqrt(x * x - eigenvalue)
+    a = 2.0 * modal_mass.real * (x - root).real
+    b = 2.0 * modal_mass.real * (x + root).real
+    return min(a, b), max(a, b)
 
 
-def modal_coupling(structure: LinearStructure) -> ModalCoupling:
+@equation
+def modal_coupling(
+    wheel_mass: float,
+    wheel_damping: float,
+    wheel_stiffness: float,
+    rail_mass: float,
+    rail_damping: float,
+    rail_stiffness: float,
+    contact_stiffness: float,
+    mode_angle: float,
+    friction: float,
+    sliding_direction: float,
+) -> ClosedFormModes:
     r"""Closed-form eigen solution and modal quantities of the coupled structure.
 
     Parameters
     ----------
-    structure : LinearStructure
+    wheel_mass, wheel_damping, wheel_stiffness : float
+        Wheel modal m_w [kg], c_w [N·s/m], k_w [N/m].
+    rail_mass, rail_damping, rail_stiffness : float
+        Rail modal m_r [kg], c_r [N·s/m], k_r [N/m] in the contact direction.
+    contact_stiffness : float
+        Hertzian contact stiffness k_H [N/m].
+    mode_angle : float
+        q [rad].
+    friction : float
+        Nominal friction coefficient μ(ξ_o) [-].
+    sliding_direction : float
+        d_w [-]: +1 leading inner, −1 leading outer wheel.
 
     Returns
     -------
-    ModalCoupling
+    ClosedFormModes
 
     Notes
     -----
-    With Δ = ω_w² − ω_r² and r = ±√D (principal root, i√|D| for D < 0),
+    With M = diag(m_w, m_r), K of (14) (:func:`stiffness_matrix`), ω_w² = K_11/m_w,
+    ω_r² = K_22/m_r, Δ = ω_w² − ω_r², D = Δ² + 4 f k_H²/(m_w m_r) and r = ±√D (principal
+    root, i√|D| for D < 0),
 
     .. math::
 
@@ -265,110 +242,98 @@ def modal_coupling(structure: LinearStructure) -> ModalCoupling:
     pL_i p_i = 4 f k_H² / (m_j² (Δ − r)²) (25). Mode 1 is the wheel branch: r = +√D whenever
     ω_w ≤ ω_r or D < 0 (docs/MODEL.md's numbering, every case of the paper) and r = −√D when the
     wheel lies above the rail, so that mode 1 tends continuously to the bare wheel mode
-    (c_1 = c_w) as f → 0. The modal quantities follow (12) and (18); c_si follows (20) for
-    D ≥ 0 and (21) with the factor 2 Re(m_i) (docs/MODEL.md *Reading*) for D < 0.
+    (c_1 = c_w) as f → 0. Δ − r vanishes only for identical decoupled modes (Δ = 0, f = 0),
+    which have no coupling to express: p = pL = 0 there. The modal quantities follow (12) and
+    (18), ψ_iᵀ X φ_i for X = diag(x_w, x_r); c_si follows :func:`system_modal_damping`.
+
+    The structure diverges statically instead of vibrating where an eigenvalue is real and
+    λ_i ≤ 0 (D ≥ 0): the friction-coupled contact stiffness k_H f of (12) is negative for
+    f < 0, and where it makes an eigenvalue non-positive a mode creeps away without
+    oscillating. (17)–(24) assume oscillating modes, so such a case has no squeal prediction.
+    (ω_w² ≤ 0 alone is not divergence: the rail's coupling can still hold both modes.)
 
     Examples
     --------
     Table 1 at 0.16 rad with round rail values (the paper's case, with the rail rotated by
     (A.1), has c_s1 = −490 N·s/m):
 
-    >>> m = modal_coupling(
-    ...     LinearStructure(74.5, 103.0, 3.57e9, 56.5, 2.2e4, 2.7e9, 1.12e9, 0.16, 0.330, -1.0)
-    ... )
-    >>> Regime(int(m.regime)).name, m.frequency.round(1)
-    ('VISCOUS_COUPLING', array([1101.8, 1304.8]))
-    >>> print(f"{m.system_modal_damping[0]:.1f}")
+    >>> m = modal_coupling(74.5, 103.0, 3.57e9, 56.5, 2.2e4, 2.7e9, 1.12e9, 0.16, 0.330, -1.0)
+    >>> Regime(m.regime).name
+    'VISCOUS_COUPLING'
+    >>> print(f"{m.system_modal_damping_1[0]:.1f}")
     -488.5
 
     References
     ----------
     .. [1] Meehan (2020), eqs. (12), (13), (18), (20), (21), (25).
     """
-    x = structure
-    mw, cw, kw = floats(x.wheel_mass), floats(x.wheel_damping), floats(x.wheel_stiffness)
-    mr, cr, kr = floats(x.rail_mass), floats(x.rail_damping), floats(x.rail_stiffness)
-    kH = floats(x.contact_stiffness)
-    s, f = coupling_factor(x.mode_angle, x.friction, x.sliding_direction)
-    sin_q = np.sin(floats(x.mode_angle))
-    ww2 = (kw + kH * f) / mw
-    wr2 = (kr + kH) / mr
+    mw, cw, mr, cr, kH = wheel_mass, wheel_damping, rail_mass, rail_damping, contact_stiffness
+    s, f = coupling_factor(mode_angle, friction, sliding_direction)
+    sin_q = math.sin(mode_angle)
+    k11, _, _, k22 = stiffness_matrix(
+        wheel_stiffness, rail_stiffness, kH, mode_angle, friction, sliding_direction
+    )
+    ww2 = k11 / mw
+    wr2 = k22 / mr
     delta = ww2 - wr2
-    D = delta**2 + 4.0 * f * kH**2 / (mw * mr)
-    sqrt_D = np.sqrt(D.astype(complex))
-    branch = np.where((D < 0) | (delta <= 0), 1.0, -1.0)
-    root = branch * sqrt_D
-    lam = np.stack([(ww2 + wr2 - root) / 2, (ww2 + wr2 + root) / 2], axis=-1)
+    D = delta * delta + 4.0 * f * kH * kH / (mw * mr)
+    branch = 1.0 if (D < 0 or delta <= 0) else -1.0
+    root = branch * cmath.sqrt(complex(D))
+    lam1 = (ww2 + wr2 - root) / 2.0
+    lam2 = (ww2 + wr2 + root) / 2.0
     den = delta - root
-    # Δ − r vanishes only for identical decoupled modes (Δ = 0, f = 0): no coupling to express.
-    singular = den == 0
-    inv = np.where(singular, 0.0, 1.0 / np.where(singular, 1.0, den))
-    p1 = -2 * kH * sin_q / mr * inv
-    pL1 = -2 * kH * s / mr * inv
-    p2 = 2 * kH * s / mw * inv
-    pL2 = 2 * kH * sin_q / mw * inv
-    p = np.stack([p1, p2], axis=-1).astype(np.complex128, copy=False)
-    pL = np.stack([pL1, pL2], axis=-1).astype(np.complex128, copy=False)
-    # ψ_iᵀ X φ_i for X = diag(x_w, x_r): mode 1 is [1, pL1]·[1, p1], mode 2 [pL2, 1]·[p2, 1].
-    complex_ = np.complex128
-    m_i = np.stack([mw + pL1 * mr * p1, pL2 * mw * p2 + mr], -1).astype(complex_, copy=False)
-    c_i = np.stack([cw + pL1 * cr * p1, pL2 * cw * p2 + cr], -1).astype(complex_, copy=False)
-    k_i = lam * m_i
-    k_F = np.stack([np.ones_like(p1), pL2 * p2], axis=-1).astype(complex_, copy=False)
-    pair = _system_modal_damping_pair(m_i, c_i, lam, D)
-    regime = np.where(
-        f == 0,
-        Regime.UNCOUPLED,
-        np.where(D < 0, Regime.STIFFNESS_COUPLING, Regime.VISCOUS_COUPLING),
-    ).astype(np.int8)
-    return ModalCoupling(
-        s=s,
-        coupling_factor=f,
-        wheel_frequency_squared=ww2,
-        rail_frequency_squared=wr2,
-        discriminant=D,
-        regime=regime,
-        eigenvalues=lam,
-        eigenvector_components=p,
-        left_eigenvector_components=pL,
-        modal_mass=m_i,
-        modal_damping=c_i,
-        modal_stiffness=k_i,
-        forcing_factor=k_F,
-        system_modal_damping=pair[..., 0],
-        system_modal_damping_pair=pair,
+    inv = 0j if den == 0 else 1.0 / den
+    p1 = -2.0 * kH * sin_q / mr * inv
+    pL1 = -2.0 * kH * s / mr * inv
+    p2 = 2.0 * kH * s / mw * inv
+    pL2 = 2.0 * kH * sin_q / mw * inv
+    m1 = mw + pL1 * mr * p1
+    m2 = pL2 * mw * p2 + mr
+    c1 = cw + pL1 * cr * p1
+    c2 = pL2 * cw * p2 + cr
+    if f == 0:
+        regime = Regime.UNCOUPLED.value
+    elif D < 0:
+        regime = Regime.STIFFNESS_COUPLING.value
+    else:
+        regime = Regime.VISCOUS_COUPLING.value
+    return ClosedFormModes(
+        s,
+        f,
+        ww2,
+        wr2,
+        D,
+        regime,
+        lam1,
+        lam2,
+        p1,
+        p2,
+        pL1,
+        pL2,
+        m1,
+        m2,
+        c1,
+        c2,
+        pL2 * p2,
+        system_modal_damping(m1, c1, lam1, D),
+        system_modal_damping(m2, c2, lam2, D),
+        D >= 0 and min(lam1.real, lam2.real) <= 0,
     )
 
 
-def _system_modal_damping_pair(
-    modal_mass: ComplexArray, modal_damping: ComplexArray, eigenvalue: ComplexArray, D: Array
-) -> Array:
-    r"""(c_si−, c_si+): (20) for D ≥ 0, (21) for D < 0, shape (..., 2, 2)."""
-    result: Array = np.repeat(modal_damping.real[..., None], 2, axis=-1)
-    stiff = D < 0
-    if np.any(stiff):
-        m, c, lam = modal_mass[stiff], modal_damping[stiff], eigenvalue[stiff]
-        x = c / (2 * m)
-        # k_i / m_i = λ_i exactly, by the definition k_i = λ_i m_i.
-        root = np.sqrt(x**2 - lam)
-        a = 2 * m.real * (x - root).real
-        b = 2 * m.real * (x + root).real
-        result[stiff] = np.stack([np.minimum(a, b), np.maximum(a, b)], axis=-1)
-    return result
-
-
-def coupling_effect(coupling_factor: ArrayLike) -> CodeArray:
+@equation
+def coupling_effect(coupling_factor: float) -> int:
     r"""Effect of the structural coupling on squeal, criteria (26) and (28).
 
     Parameters
     ----------
-    coupling_factor : array_like
+    coupling_factor : float
         f(μ, q) = sin q (sin q + d_w μ cos q) [-].
 
     Returns
     -------
-    numpy.ndarray of int8
-        :class:`CouplingEffect` codes.
+    int
+        A :class:`CouplingEffect` code.
 
     Notes
     -----
@@ -379,42 +344,41 @@ def coupling_effect(coupling_factor: ArrayLike) -> CodeArray:
 
     Examples
     --------
-    >>> [CouplingEffect(c).name for c in coupling_effect([-0.02, 0.0, 0.3])]
+    >>> [CouplingEffect(coupling_effect(f)).name for f in (-0.02, 0.0, 0.3)]
     ['AMPLIFYING', 'NONE', 'DECAYING']
 
     References
     ----------
     .. [1] Meehan (2020), eqs. (26), (28).
     """
-    f = floats(coupling_factor)
-    result: CodeArray = np.where(
-        f < 0,
-        CouplingEffect.AMPLIFYING,
-        np.where(f > 0, CouplingEffect.DECAYING, CouplingEffect.NONE),
-    ).astype(np.int8)
-    return result
+    if coupling_factor < 0:
+        return CouplingEffect.AMPLIFYING.value
+    if coupling_factor > 0:
+        return CouplingEffect.DECAYING.value
+    return CouplingEffect.NONE.value
 
 
+@equation
 def effective_damping(
-    system_modal_damping: ArrayLike,
-    forcing_factor: ArrayLike,
-    creep_slope: ArrayLike,
-    contact_parameter: ArrayLike,
-    rolling_speed: ArrayLike,
-) -> Array:
+    system_modal_damping: float,
+    forcing_factor: float,
+    creep_slope: float,
+    contact_parameter: float,
+    rolling_speed: float,
+) -> float:
     r"""Effective system damping of a mode, the bracket of (17) [N·s/m].
 
     Parameters
     ----------
-    system_modal_damping : array_like
+    system_modal_damping : float
         c_si [N·s/m].
-    forcing_factor : array_like
+    forcing_factor : float
         k_Fi [-] (real part under stiffness coupling).
-    creep_slope : array_like
+    creep_slope : float
         k_z: k_z2 when ξ_o > ξ_c, else k_z1 [-].
-    contact_parameter : array_like
+    contact_parameter : float
         Analytical contact parameter k_z3a = N/ξ_c [N].
-    rolling_speed : array_like
+    rolling_speed : float
         V_0 [m/s].
 
     Notes
@@ -432,14 +396,19 @@ def effective_damping(
     ----------
     .. [1] Meehan (2020), eq. (17).
     """
-    result: Array = floats(system_modal_damping) + floats(forcing_factor) * floats(
-        creep_slope
-    ) * floats(contact_parameter) / floats(rolling_speed)
-    return result
+    return system_modal_damping + forcing_factor * creep_slope * contact_parameter / rolling_speed
 
 
-def growth_rate(effective_damping: ArrayLike, modal_mass: ArrayLike) -> Array:
+@equation
+def growth_rate(effective_damping: float, modal_mass: float) -> float:
     r"""Exponential growth rate of the squeal velocity amplitude, equation (19) [1/s].
+
+    Parameters
+    ----------
+    effective_damping : float
+        c_eff,i of (17) [N·s/m].
+    modal_mass : float
+        Re m_i [kg].
 
     Notes
     -----
@@ -456,86 +425,18 @@ def growth_rate(effective_damping: ArrayLike, modal_mass: ArrayLike) -> Array:
     ----------
     .. [1] Meehan (2020), eq. (19).
     """
-    result: Array = -floats(effective_damping) / (2.0 * np.real(np.asarray(modal_mass)))
-    return result
+    return -effective_damping / (2.0 * modal_mass)
 
 
-@dataclass(frozen=True)
-class ExactModes:
-    """Complex eigenvalues of the linearised system, the exact cross-check of (19).
-
-    Attributes
-    ----------
-    growth_rates : numpy.ndarray, (..., 2)
-        Real parts of the two oscillatory eigenvalues, by ascending frequency [1/s].
-    frequencies : numpy.ndarray, (..., 2)
-        Damped frequencies |Im s|/2π, ascending [Hz].
-    eigenvalues : numpy.ndarray, complex, (..., 2)
-        The eigenvalues with Im s ≥ 0 [1/s].
-    """
-
-    growth_rates: Array
-    frequencies: Array
-    eigenvalues: ComplexArray
-
-
-def exact_modes(M: ArrayLike, C: ArrayLike, K: ArrayLike) -> ExactModes:
-    r"""Complex eigenvalue analysis of M ÿ + C ẏ + K y = 0, batched.
-
-    Parameters
-    ----------
-    M, C, K : array_like
-        Matrices of shape (..., 2, 2) [kg], [N·s/m], [N/m]. For the squeal cross-check, C is
-        C_lin = diag(c_w + k_z k_z3a/V_0, c_r), the creep slope added to the wheel damping.
-
-    Returns
-    -------
-    ExactModes
-
-    Notes
-    -----
-    The 4×4 state matrices [[0, I], [−M⁻¹K, −M⁻¹C]] of the whole batch go to one
-    ``numpy.linalg.eigvals`` call. The paper: "the exponent in (19) is equivalent to the real
-    part of the roots in a complex eigenvalue analysis".
-
-    Examples
-    --------
-    Two uncoupled unit-mass oscillators, ω = 2 and 3 rad/s, the first with c = 0.2 N·s/m:
-
-    >>> modes = exact_modes(np.eye(2), np.diag([0.2, 0.0]), np.diag([4.0, 9.0]))
-    >>> modes.growth_rates  # −c/2m of each
-    array([-0.1,  0. ])
-
-    References
-    ----------
-    .. [1] Meehan (2020), §2.2, after eq. (21).
-    """
-    M_, C_, K_ = (np.asarray(x, float) for x in (M, C, K))
-    Minv = np.linalg.inv(M_)
-    shape = np.broadcast_shapes(M_.shape, C_.shape, K_.shape)[:-2]
-    A = np.zeros((*shape, 4, 4))
-    A[..., 0:2, 2:4] = np.eye(2)
-    A[..., 2:4, 0:2] = -Minv @ K_
-    A[..., 2:4, 2:4] = -Minv @ C_
-    ev = np.linalg.eigvals(A)
-    # The two eigenvalues of largest imaginary part are one of each conjugate pair.
-    order = np.argsort(ev.imag, axis=-1)[..., 2:]
-    upper = np.take_along_axis(ev, order, axis=-1)
-    return ExactModes(
-        growth_rates=upper.real,
-        frequencies=np.abs(upper.imag) / (2 * np.pi),
-        eigenvalues=upper.astype(np.complex128, copy=False),
-    )
-
-
+@equation
 def non_proportionality(
-    wheel_mass: ArrayLike,
-    wheel_damping: ArrayLike,
-    rail_mass: ArrayLike,
-    rail_damping: ArrayLike,
-    mode_angle: ArrayLike,
-    s: ArrayLike,
-) -> Array:
+    wheel_mass: float,
+    wheel_damping: float,
+    rail_mass: float,
+    rail_damping: float,
+    mode_angle: float,
+    s: float,
+) -> float:
     r"""Non-proportional damping factor f_np, equation (36) [-].
 
     Notes
@@ -559,45 +460,37 @@ def non_proportionality(
     ----------
     .. [1] Meehan (2020), eq. (36).
     """
-    num = floats(rail_damping) * floats(wheel_mass) * np.sin(floats(mode_angle))
-    den = floats(wheel_damping) * floats(rail_mass) * floats(s)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = num / den
-    result: Array = np.where(num == 0, 0.0, np.where(den == 0, np.inf, ratio))
-    return result
+    num = rail_damping * wheel_mass * math.sin(mode_angle)
+    den = wheel_damping * rail_mass * s
+    if num == 0:
+        return 0.0
+    if den == 0:
+        return math.inf
+    return num / den
 
 
-@dataclass(frozen=True)
-class OptimumAngles:
-    """Optimum mode angles of viscous coupling, (27), and extreme coupling factors.
+class OptimumAngles(NamedTuple):
+    """Optimum mode angles of viscous coupling, (27), and extreme coupling factors."""
 
-    Attributes
-    ----------
-    amplification_angle : numpy.ndarray
-        q of maximum amplification, ½ atan μ, for d_w = −1; NaN for d_w = +1 (never amplifies)
-        [rad].
-    amplification_factor : numpy.ndarray
-        f there, ½(1 − √(1+μ²)) [-]; NaN for d_w = +1.
-    decay_angle : numpy.ndarray
-        q of maximum decay: π/2 for d_w = −1, π/2 − ½ atan μ for d_w = +1 [rad].
-    decay_factor : numpy.ndarray
-        f there: 1 for d_w = −1, ½(1 + √(1+μ²)) for d_w = +1 [-].
-    """
-
-    amplification_angle: Array
-    amplification_factor: Array
-    decay_angle: Array
-    decay_factor: Array
+    #: q of maximum amplification, ½ atan μ, for d_w = −1; NaN for d_w = +1 [rad]
+    amplification_angle: float
+    #: f there, ½(1 − √(1+μ²)); NaN for d_w = +1 [-]
+    amplification_factor: float
+    #: q of maximum decay: π/2 for d_w = −1, π/2 − ½ atan μ for d_w = +1 [rad]
+    decay_angle: float
+    #: f there: 1 for d_w = −1, ½(1 + √(1+μ²)) for d_w = +1 [-]
+    decay_factor: float
 
 
-def optimum_mode_angles(friction: ArrayLike, sliding_direction: ArrayLike) -> OptimumAngles:
+@equation
+def optimum_mode_angles(friction: float, sliding_direction: float) -> OptimumAngles:
     r"""Mode angles of maximum viscous coupling amplification and decay, equation (27).
 
     Parameters
     ----------
-    friction : array_like
+    friction : float
         μ [-].
-    sliding_direction : array_like
+    sliding_direction : float
         d_w [-].
 
     Notes
@@ -608,50 +501,45 @@ def optimum_mode_angles(friction: ArrayLike, sliding_direction: ArrayLike) -> Op
     Examples
     --------
     >>> opt = optimum_mode_angles(0.3308, -1.0)  # Table 1: ½ atan μ ≈ 9.15°
-    >>> print(f"{np.degrees(opt.amplification_angle):.2f} deg")
+    >>> print(f"{math.degrees(opt.amplification_angle):.2f} deg")
     9.15 deg
 
     References
     ----------
     .. [1] Meehan (2020), eq. (27).
     """
-    mu = floats(friction)
-    dw = floats(sliding_direction)
-    half = 0.5 * np.arctan(mu)
-    root = np.sqrt(1 + mu**2)
-    outer = dw < 0
-    return OptimumAngles(
-        amplification_angle=np.where(outer, half, np.nan),
-        amplification_factor=np.where(outer, 0.5 * (1 - root), np.nan),
-        decay_angle=np.where(outer, np.pi / 2, np.pi / 2 - half),
-        decay_factor=np.where(outer, 1.0, 0.5 * (1 + root)),
-    )
+    half = 0.5 * math.atan(friction)
+    root = math.sqrt(1.0 + friction * friction)
+    if sliding_direction < 0:
+        return OptimumAngles(half, 0.5 * (1.0 - root), math.pi / 2, 1.0)
+    return OptimumAngles(math.nan, math.nan, math.pi / 2 - half, 0.5 * (1.0 + root))
 
 
+@equation
 def max_stiffness_coupling_damping(
-    wheel_mass: ArrayLike,
-    rail_mass: ArrayLike,
-    contact_stiffness: ArrayLike,
-    friction: ArrayLike,
-    wheel_frequency: ArrayLike,
-    rail_frequency: ArrayLike,
-) -> Array:
+    wheel_mass: float,
+    rail_mass: float,
+    contact_stiffness: float,
+    friction: float,
+    wheel_frequency: float,
+    rail_frequency: float,
+) -> float:
     r"""Largest negative system modal damping of stiffness coupling, equation (30) [N·s/m].
 
     Parameters
     ----------
-    wheel_mass, rail_mass : array_like
+    wheel_mass, rail_mass : float
         m_w, m_r [kg].
-    contact_stiffness : array_like
+    contact_stiffness : float
         k_H [N/m].
-    friction : array_like
+    friction : float
         μ [-].
-    wheel_frequency, rail_frequency : array_like
+    wheel_frequency, rail_frequency : float
         Uncoupled ω_w, ω_r [rad/s].
 
     Returns
     -------
-    numpy.ndarray
+    float
         |c_s|max, positive; reached at matched uncoupled frequencies and q = ½ atan μ.
 
     Notes
@@ -665,7 +553,7 @@ def max_stiffness_coupling_damping(
     --------
     The §3.2 stiffness case tuned to matched modes; the paper gives 52.4 kN·s/m:
 
-    >>> w = 2 * np.pi * 1097.0
+    >>> w = 2 * math.pi * 1097.0
     >>> print(f"{max_stiffness_coupling_damping(74.5, 76.3, 1.12e9, 0.33, w, w):.4g}")
     5.23e+04
 
@@ -673,81 +561,151 @@ def max_stiffness_coupling_damping(
     ----------
     .. [1] Meehan (2020), eq. (30).
     """
-    mu = floats(friction)
-    result: Array = (
-        2
-        * floats(contact_stiffness)
-        * np.sqrt(floats(wheel_mass) / (2 * floats(rail_mass)))
-        * np.sqrt(np.sqrt(1 + mu**2) - 1)
-        / np.minimum(floats(wheel_frequency), floats(rail_frequency))
+    return (
+        2.0
+        * contact_stiffness
+        * math.sqrt(wheel_mass / (2.0 * rail_mass))
+        * math.sqrt(math.sqrt(1.0 + friction * friction) - 1.0)
+        / min(wheel_frequency, rail_frequency)
     )
-    return result
 
 
-@dataclass(frozen=True)
-class SingleRailParameterModels:
-    """Closed forms of the single rail parameter models, (31)–(33).
+class SingleRailParameterModels(NamedTuple):
+    """Closed forms of the single rail parameter models, (31)–(33)."""
 
-    Attributes
-    ----------
-    mass_only_product : numpy.ndarray
-        pL p_1 with the rail a mass only, ω_r² = k_H/m_r (31) [-].
-    mass_only_discriminant : numpy.ndarray
-        D of the mass-only model (31): stiffness coupling where negative.
-    stiffness_only_product : numpy.ndarray
-        pL p_1 = f/(1 + k_r/k_H)² (32) [-].
-    damping_only_damping : numpy.ndarray
-        c_1/k_F1 = c_w + f c_r (33) [N·s/m].
-    """
-
-    mass_only_product: Array
-    mass_only_discriminant: Array
-    stiffness_only_product: Array
-    damping_only_damping: Array
+    mass_only_product: float  #: pL p_1 with the rail a mass only, ω_r² = k_H/m_r (31) [-]
+    mass_only_discriminant: float  #: D of (31): stiffness coupling where negative [rad⁴/s⁴]
+    stiffness_only_product: float  #: pL p_1 = f/(1 + k_r/k_H)² (32) [-]
+    damping_only_damping: float  #: c_1/k_F1 = c_w + f c_r (33) [N·s/m]
 
 
+@kernel
 def single_rail_parameter_models(
-    wheel_mass: ArrayLike,
-    wheel_damping: ArrayLike,
-    wheel_stiffness: ArrayLike,
-    rail_mass: ArrayLike,
-    rail_damping: ArrayLike,
-    rail_stiffness: ArrayLike,
-    contact_stiffness: ArrayLike,
-    coupling_factor: ArrayLike,
+    wheel_mass: float,
+    wheel_damping: float,
+    wheel_stiffness: float,
+    rail_mass: float,
+    rail_damping: float,
+    rail_stiffness: float,
+    contact_stiffness: float,
+    coupling_factor: float,
 ) -> SingleRailParameterModels:
     r"""Rail as a modal mass, stiffness or damping only, equations (31)–(33).
 
     Notes
     -----
     Mass only (31): ω_r² = k_H/m_r; viscous coupling (D ≥ 0) leaves c_1/k_F1 = c_w and
-    D < 0 gives stiffness coupling bounded by (30). Stiffness only (32):
+    D < 0 gives stiffness coupling bounded by (30); its real branch is returned where D ≥ 0,
+    0 elsewhere (the general closed form covers the complex one). Stiffness only (32):
     pL p_1 = f/(1 + k_r/k_H)², c_1/k_F1 = c_w. Damping only (33): c_1/k_F1 = c_w + f c_r.
 
     Examples
     --------
     >>> m = single_rail_parameter_models(74.5, 103.0, 3.57e9, 56.5, 2.2e4, 2.7e9, 1.12e9, -0.02)
-    >>> float(m.damping_only_damping)  # c_w + f c_r: the rail damping amplifies
+    >>> m.damping_only_damping  # c_w + f c_r: the rail damping amplifies
     -337.0
 
     References
     ----------
     .. [1] Meehan (2020), eqs. (31)–(33).
     """
-    f = floats(coupling_factor)
-    kH = floats(contact_stiffness)
-    mw, mr = floats(wheel_mass), floats(rail_mass)
-    ww2 = (floats(wheel_stiffness) + kH * f) / mw
+    f, kH = coupling_factor, contact_stiffness
+    mw, mr = wheel_mass, rail_mass
+    ww2 = (wheel_stiffness + kH * f) / mw
     wr2 = kH / mr
     delta = ww2 - wr2
-    D = delta**2 + 4 * f * kH**2 / (mw * mr)
-    # Real branch of (31) where D ≥ 0; the complex branch is the general closed form.
-    den = (np.abs(delta) + np.sqrt(np.maximum(D, 0.0))) ** 2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        mass_only = np.where(den > 0, 4 * f * kH**2 / (mr**2 * den), 0.0)
+    D = delta * delta + 4.0 * f * kH * kH / (mw * mr)
+    den = (abs(delta) + math.sqrt(max(D, 0.0))) ** 2
+    mass_only = 4.0 * f * kH * kH / (mr * mr * den) if den > 0 else 0.0
     return SingleRailParameterModels(
-        mass_only_product=mass_only,
-        mass_only_discriminant=D,
-        stiffness_only_product=f / (1 + floats(rail_stiffness) / kH) ** 2,
-        damping_only_damping=floats(wheel_damping) + f * floats(rail_damping),
+        mass_only,
+        D,
+        f / (1.0 + rail_stiffness / kH) ** 2,
+        wheel_damping + f * rail_damping,
+    )
+
+
+@dataclass(frozen=True)
+class ModalCoupling:
+    """The closed-form modes of a batch (:class:`ClosedFormModes` of every case).
+
+    Arrays have the batch shape, with a trailing axis of length 2 (mode 1, mode 2) where noted.
+
+    Attributes
+    ----------
+    s, coupling_factor : numpy.ndarray
+        s = sin q + d_w μ cos q and f = s sin q [-].
+    wheel_frequency_squared, rail_frequency_squared : numpy.ndarray
+        Uncoupled ω_w², ω_r² including the contact stiffness [rad²/s²].
+    discriminant : numpy.ndarray
+        D of (25) [rad⁴/s⁴].
+    regime : numpy.ndarray of int8
+        :class:`Regime` codes.
+    eigenvalues : numpy.ndarray, complex, (..., 2)
+        λ_1, λ_2 of K φ = λ M φ [rad²/s²].
+    eigenvector_components, left_eigenvector_components : numpy.ndarray, complex, (..., 2)
+        (p_1, p_2) and (pL_1, pL_2); :attr:`right` and :attr:`left` assemble the vectors.
+    modal_mass, modal_damping : numpy.ndarray, complex, (..., 2)
+        m_i = ψ_iᵀ M φ_i [kg], c_i = ψ_iᵀ C φ_i [N·s/m] (12).
+    forcing_factor : numpy.ndarray, complex, (..., 2)
+        k_Fi = ψ_i,w φ_i,w (18): 1 for mode 1 [-].
+    system_modal_damping_pair : numpy.ndarray, (..., 2, 2)
+        (c_si−, c_si+) of (21); both equal c_si under viscous coupling [N·s/m].
+    divergent : numpy.ndarray of bool
+        Statically divergent cases (:func:`modal_coupling`).
+    """
+
+    s: Array
+    coupling_factor: Array
+    wheel_frequency_squared: Array
+    rail_frequency_squared: Array
+    discriminant: Array
+    regime: CodeArray
+    eigenvalues: ComplexArray
+    eigenvector_components: ComplexArray
+    left_eigenvector_components: ComplexArray
+    modal_mass: ComplexArray
+    modal_damping: ComplexArray
+    forcing_factor: ComplexArray
+    system_modal_damping_pair: Array
+    divergent: NDArray[np.bool_]
+
+    def statically_divergent(self) -> NDArray[np.bool_]:
+        """Cases whose structure diverges statically instead of vibrating: a real eigenvalue
+        λ_i ≤ 0 of K φ = λ M φ (D ≥ 0); see :func:`modal_coupling`."""
+        return self.divergent
+
+    @property
+    def system_modal_damping(self) -> Array:
+        """c_si (20), or c_si− of (21) under stiffness coupling [N·s/m], shape (..., 2)."""
+        result: Array = self.system_modal_damping_pair[..., 0]
+        return result
+
+    @property
+    def modal_stiffness(self) -> ComplexArray:
+        """k_i = λ_i m_i (12) [N/m], shape (..., 2)."""
+        result: ComplexArray = self.eigenvalues * self.modal_mass
+        return result
+
+    @property
+    def right(self) -> ComplexArray:
+        """Right eigenvectors φ_i, shape (..., 2, 2), ``[..., i, :]`` = (wheel, rail)."""
+        return _vectors(self.eigenvector_components)
+
+    @property
+    def left(self) -> ComplexArray:
+        """Left eigenvectors ψ_i, shape (..., 2, 2), ``[..., i, :]`` = (wheel, rail)."""
+        return _vectors(self.left_eigenvector_components)
+
+    @property
+    def frequency(self) -> Array:
+        """Undamped modal frequencies Re(√λ_i)/2π [Hz], shape (..., 2)."""
+        result: Array = np.sqrt(self.eigenvalues).real / (2 * np.pi)
+        return result
+
+
+def _vectors(components: ComplexArray) -> ComplexArray:
+    one = np.ones_like(components[..., 0])
+    return np.stack(
+        [np.stack([one, components[..., 0]], -1), np.stack([components[..., 1], one], -1)], -2
     )

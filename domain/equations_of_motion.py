@@ -13,14 +13,13 @@ References
 
 from __future__ import annotations
 
-import math
 from enum import IntEnum
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from domain.creep import DE_BEER_VELOCITY_1, DE_BEER_VELOCITY_2
+from domain.creep import de_beer_adhesion
 
 
 class Param(IntEnum):
@@ -52,14 +51,11 @@ class Param(IntEnum):
 
 N_PARAMS = len(Param)
 
-#: exp(−6.9/v) = exp(−0.138/v)^50: one exponential and six products instead of two.
-_VELOCITY_RATIO = 50
-assert DE_BEER_VELOCITY_2 == _VELOCITY_RATIO * DE_BEER_VELOCITY_1
-
 
 @numba.njit(cache=True, inline="always", fastmath={"contract"})
 def friction(xi: float, p: NDArray[np.float64]) -> float:
-    """de Beer μ(ξ) (5), the same curve as :func:`domain.creep.de_beer_friction`.
+    """de Beer μ(ξ) (5) of the case's parameter row: :func:`domain.creep.de_beer_adhesion`
+    with ξ′ and v of the creepage, odd in ξ.
 
     Examples
     --------
@@ -71,19 +67,9 @@ def friction(xi: float, p: NDArray[np.float64]) -> float:
     0.3308 -0.3308
     """
     a = abs(xi)
-    u = a * p[Param.NORMALISED_PER_CREEPAGE]
-    g = u * (1.0 - u * (1.0 / 3.0 - u * (1.0 / 27.0))) if u <= 3.0 else 1.0
-    v = a * p[Param.ROLLING_SPEED]
-    h = 1.0
-    if v > 0.0:
-        e1 = math.exp(-DE_BEER_VELOCITY_1 / v)
-        e2 = e1 * e1
-        e4 = e2 * e2
-        e8 = e4 * e4
-        e16 = e8 * e8
-        e32 = e16 * e16
-        h = 1.0 - 0.5 * e1 - 0.5 * (e32 * e16 * e2)  # e1**50
-    mu: float = p[Param.STATIC_FRICTION] * g * h
+    mu: float = de_beer_adhesion(
+        a * p[Param.NORMALISED_PER_CREEPAGE], a * p[Param.ROLLING_SPEED], p[Param.STATIC_FRICTION]
+    )
     return mu if xi >= 0.0 else -mu
 
 

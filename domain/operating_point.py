@@ -4,7 +4,8 @@ state, docs/MODEL.md §4a.
 The closed form of the paper, (19) with the bilinear slopes of (35), is tuned for the limit
 cycle's energy balance. Whether squeal starts at all is the stability of the steady sliding
 state, set by the local slope of the case's creep curve at the nominal creepage. This module
-gives that stability: the exponents s of det(s² M + s C + K) = 0, two per mode.
+gives that stability: the exponents s of det(s² M + s C + K) = 0, two per mode, as compiled
+scalar functions of one case; :class:`OperatingPoint` holds a batch's.
 
 References
 ----------
@@ -14,25 +15,324 @@ References
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+import cmath
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from domain import coupling, creep
-from domain.arrays import Array, ComplexArray, floats
-from domain.batch import CaseBatch
+from domain import creep
+from domain.arrays import Array, ComplexArray
+from domain.compiled import equation, kernel
+from domain.coupling import ClosedFormModes, stiffness_matrix
 
 #: Newton steps on each exponent from the closed-form modes' estimate.
 NEWTON_STEPS = 3
-#: Largest residual |P(x)| / Σ|a_k||x|^k of an accepted exponent (else numpy's eigenvalues).
+#: Largest residual |P(x)| / Σ|a_k||x|^k of an accepted exponent (else the eigenvalues of the
+#: state matrix).
 RESIDUAL_TOLERANCE = 1e-11
+
+
+class Exponents(NamedTuple):
+    """The exponents of a linearised case: one of each conjugate pair, by mode."""
+
+    mode_1: complex  #: s_1 = σ_1 + i ω_1, ω_1 ≥ 0 [1/s]
+    mode_2: complex  #: s_2 [1/s]
+    non_oscillatory: bool  #: the fastest of all four roots is real and growing
+
+
+@equation
+def perturbed_exponent(
+    eigenvalue: complex,
+    modal_damping: complex,
+    forcing_factor: complex,
+    modal_mass: complex,
+    wheel_damping_change: float,
+) -> complex:
+    r"""First-order estimate of a mode's exponent with damping added to the wheel [1/s].
+
+    Notes
+    -----
+    .. math:: s_i ≈ i \sqrt{λ_i} - (c_i + k_{Fi} Δc_{11}) / (2 m_i)
+
+    the closed-form mode (12), (18) perturbed by the damping: Newton's start in
+    :func:`quartic_exponents`.
+
+    Examples
+    --------
+    >>> s = perturbed_exponent(4.8e7 + 0j, 103.0 + 0j, 1.0 + 0j, 74.5 + 0j, -241.6)
+    >>> print(f"{s.real:.3f} {s.imag:.1f}")
+    0.930 6928.2
+    """
+    return 1j * cmath.sqrt(eigenvalue) - (modal_damping + forcing_factor * wheel_damping_change) / (
+        2.0 * modal_mass
+    )
+
+
+@kernel
+def _state_matrix_exponents(
+    wheel_mass: float,
+    wheel_damping: float,
+    k11: float,
+    rail_mass: float,
+    rail_damping: float,
+    k22: float,
+    k12k21: float,
+    start_1: complex,
+    start_2: complex,
+) -> Exponents:
+    """The eigenvalues of the 4×4 state matrix (LAPACK), each start taking the nearest of the
+    upper half-plane (a real root stands for itself: a divergent or overdamped mode)."""
+    mw, mr = wheel_mass, rail_mass
+    A = np.zeros((4, 4), dtype=np.complex128)
+    A[0, 2] = A[1, 3] = 1.0
+    # K12 K21 is all the roots depend on: K12 = k12k21, K21 = 1 gives the same quartic.
+    A[2, 0], A[2, 1], A[2, 2] = -k11 / mw, -k12k21 / mw, -wheel_damping / mw
+    A[3, 0], A[3, 1], A[3, 3] = -1.0 / mr, -k22 / mr, -rail_damping / mr
+    for a in A.ravel():
+        if not (math.isfinite(a.real) and math.isfinite(a.imag)):
+            nan = complex(math.nan, math.nan)
+            return Exponents(nan, nan, False)
+    roots = np.linalg.eigvals(A)
+    taken = np.zeros(4, dtype=np.bool_)
+    chosen = np.empty(2, dtype=np.complex128)
+    for j, start in enumerate((start_1, start_2)):
+        best, best_distance = -1, math.inf
+        for k in range(4):
+            if roots[k].imag >= 0 and not taken[k]:
+                distance = abs(roots[k] - start)
+                if distance < best_distance:
+                    best, best_distance = k, distance
+        if best < 0:
+            chosen[j] = complex(math.nan, math.nan)
+        else:
+            taken[best] = True
+            chosen[j] = roots[best]
+    fastest = roots[0]
+    for k in range(1, 4):
+        if roots[k].real > fastest.real:
+            fastest = roots[k]
+    real = abs(fastest.imag) <= 1e-9 * abs(fastest)
+    return Exponents(chosen[0], chosen[1], real and fastest.real > 0)
+
+
+@equation
+def _newton_root(
+    z: complex, aw: float, bw: float, ar: float, br: float, kappa: float
+) -> tuple[complex, bool]:
+    """Newton's steps on Q_w(x) Q_r(x) − κ from ``z``; the root and whether it is accepted (a
+    backward error within the tolerance, in the upper half-plane; False for NaN)."""
+    for _ in range(NEWTON_STEPS):
+        qw = (z + aw) * z + bw
+        qr = (z + ar) * z + br
+        dp = (2 * z + aw) * qr + (2 * z + ar) * qw
+        if dp == 0:
+            break
+        z = z - (qw * qr - kappa) / dp
+    c3, c2 = aw + ar, bw + br + aw * ar
+    c1, c0 = aw * br + ar * bw, bw * br - kappa
+    p = ((z + aw) * z + bw) * ((z + ar) * z + br) - kappa
+    r = abs(z)
+    scale = (((r + abs(c3)) * r + abs(c2)) * r + abs(c1)) * r + abs(c0)
+    return z, abs(p) <= RESIDUAL_TOLERANCE * scale and z.imag > 0
+
+
+@equation
+def quartic_exponents(
+    wheel_mass: float,
+    wheel_damping: float,
+    k11: float,
+    rail_mass: float,
+    rail_damping: float,
+    k22: float,
+    k12k21: float,
+    start_1: complex,
+    start_2: complex,
+) -> Exponents:
+    r"""The exponents of M ÿ + C ẏ + K y = 0 with M, C diagonal: the roots of the quartic
+    (m_w s² + c_11 s + K_11)(m_r s² + c_r s + K_22) − K_12 K_21.
+
+    Parameters
+    ----------
+    wheel_mass, wheel_damping, k11 : float
+        m_w [kg], C_11 [N·s/m], K_11 [N/m].
+    rail_mass, rail_damping, k22 : float
+        m_r [kg], c_r [N·s/m], K_22 [N/m].
+    k12k21 : float
+        K_12 K_21 [N²/m²].
+    start_1, start_2 : complex
+        Estimates of the two modes' exponents (:func:`perturbed_exponent`) [1/s].
+
+    Returns
+    -------
+    Exponents
+
+    Notes
+    -----
+    Scaled by ω_0 = max(√|K_11/m_w|, √|K_22/m_r|) so that the coefficients are of order one
+    (x = s/ω_0, monic quadratics Q_w = x² + a_w x + b_w, Q_r = x² + a_r x + b_r, the quartic
+    Q_w Q_r − κ), three Newton steps go from each start. Two roots are accepted when each has
+    a backward error |P(x)| / Σ|a_k||x|^k within :data:`RESIDUAL_TOLERANCE`, lies in the upper
+    half-plane, and the two are distinct: then they and their conjugates are all four roots
+    and none is real. Otherwise (two starts meeting one root, an overdamped or divergent mode)
+    the case takes the eigenvalues of its 4×4 state matrix.
+
+    Examples
+    --------
+    Two uncoupled unit-mass oscillators, ω = 2 and 3 rad/s, the first with c = 0.2 N·s/m:
+
+    >>> e = quartic_exponents(1.0, 0.2, 4.0, 1.0, 0.0, 9.0, 0.0, 2j, 3j)
+    >>> print(f"{e.mode_1.real:.3f} {e.mode_2.real:.3f}")  # −c/2m of each
+    -0.100 0.000
+    """
+    mw, mr = wheel_mass, rail_mass
+    w0 = math.sqrt(max(abs(k11) / mw, abs(k22) / mr))
+    aw, bw = wheel_damping / (mw * w0), k11 / (mw * w0 * w0)
+    ar, br = rail_damping / (mr * w0), k22 / (mr * w0 * w0)
+    kappa = k12k21 / (mw * mr * w0**4)
+    z1, ok1 = _newton_root(start_1 / w0, aw, bw, ar, br, kappa)
+    z2, ok2 = _newton_root(start_2 / w0, aw, bw, ar, br, kappa)
+    distinct = abs(z1 - z2) > 1e-6 * max(abs(z1), abs(z2), 1e-300)
+    if ok1 and ok2 and distinct:
+        return Exponents(z1 * w0, z2 * w0, False)
+    return _state_matrix_exponents(
+        wheel_mass, wheel_damping, k11, rail_mass, rail_damping, k22, k12k21, start_1, start_2
+    )
+
+
+class SteadySliding(NamedTuple):
+    """The linearised squeal system of one case at its steady sliding state."""
+
+    friction: float  #: μ(ξ_o) of the case's creep curve [-]
+    creep_slope: float  #: dμ/dξ of that curve at ξ_o [-]
+    wheel_displacement: float  #: y_w of the steady state [m]
+    rail_displacement: float  #: y_r of the steady state [m]
+    static_normal_force: float  #: F_N (3) there [N]
+    wheel_damping: float  #: C_11 = c_w + μ′ (N + F_N) / V_0 [N·s/m]
+    stiffness: tuple[float, float, float, float]  #: K_11, K_12, K_21, K_22 [N/m]
+    exponents: Exponents  #: the exponents, numbered as the closed-form modes
+
+
+@equation
+def steady_sliding(
+    nominal_creepage: float,
+    slip_slope: float,
+    sliding_slope: float,
+    critical_creep: float,
+    static_friction: float,
+    contact_parameter: float,
+    normal_load: float,
+    rolling_speed: float,
+    wheel_mass: float,
+    wheel_damping: float,
+    wheel_stiffness: float,
+    rail_mass: float,
+    rail_damping: float,
+    rail_stiffness: float,
+    contact_stiffness: float,
+    mode_angle: float,
+    sliding_direction: float,
+    modes: ClosedFormModes,
+) -> SteadySliding:
+    r"""The exact linearisation of (1)–(6) about the steady sliding state of one case.
+
+    Parameters
+    ----------
+    nominal_creepage : float
+        ξ_o [-].
+    slip_slope, sliding_slope : float
+        k_z1, k_z2 as the case gives them: the bilinear curve (15) is the case's creep curve
+        where both are numbers; else (NaN) the de Beer curve (5).
+    critical_creep, static_friction, contact_parameter, normal_load, rolling_speed : float
+        ξ_c [-], μ_s [-], k_z3 [N], N [N], V_0 [m/s].
+    wheel_mass, wheel_damping, wheel_stiffness : float
+        m_w [kg], c_w [N·s/m], k_w [N/m].
+    rail_mass, rail_damping, rail_stiffness : float
+        m_r, c_r, k_r at the contact angle (A.1).
+    contact_stiffness, mode_angle, sliding_direction : float
+        k_H [N/m], q [rad], d_w [-].
+    modes : domain.coupling.ClosedFormModes
+        The closed-form modes: their eigenvalues start the root search and number the modes.
+
+    Returns
+    -------
+    SteadySliding
+
+    Notes
+    -----
+    With s = sin q + d_w μ cos q, μ and μ′ at ξ_o, the steady state y_s solves
+    K y_s = (−d_w μ N cos q, 0), F_N,s = k_H (y_w,s sin q − y_r,s), and
+
+    .. math::
+
+        M = \operatorname{diag}(m_w, m_r), \quad
+        C = \operatorname{diag}(c_w + μ′ (N + F_{N,s}) / V_0,\ c_r), \quad
+        K = \begin{bmatrix} k_w + k_H s \sin q & -k_H s \\
+                             -k_H \sin q & k_r + k_H \end{bmatrix}
+
+    K is (14)'s with μ of the case's curve (:func:`domain.coupling.stiffness_matrix`). The
+    exponents are :func:`quartic_exponents`, started from the closed-form modes perturbed by
+    the creep damping (:func:`perturbed_exponent`).
+
+    Examples
+    --------
+    Table 1 at θ_c = 0 and θ_A = 12 mrad; the nonlinear simulation grows at 1.859/s, (19)
+    gives 1.327/s (docs/MODEL.md §4a):
+
+    >>> from domain.batch import CaseBatch
+    >>> from domain.parameters import MEEHAN2020
+    >>> from domain.linearisation import linearise
+    >>> op = linearise(CaseBatch.from_case(MEEHAN2020, angle_of_attack=0.012)).operating_point
+    >>> print(f"{op.pick(op.growth_rates)[0]:.3f} /s at {op.pick(op.frequencies)[0]:.1f} Hz")
+    1.851 /s at 1101.7 Hz
+    """
+    xi_o, xi_c = nominal_creepage, critical_creep
+    if math.isnan(slip_slope) or math.isnan(sliding_slope):
+        mu = creep.de_beer_friction(
+            xi_o, static_friction, contact_parameter, normal_load, rolling_speed
+        )
+        slope = creep.de_beer_slope(
+            xi_o, static_friction, contact_parameter, normal_load, rolling_speed
+        )
+    else:
+        mu = creep.bilinear_friction(xi_o, slip_slope, sliding_slope, xi_c)
+        slope = creep.bilinear_slope(xi_o, slip_slope, sliding_slope, xi_c)
+    sin_q, cos_q = math.sin(mode_angle), math.cos(mode_angle)
+    kH = contact_stiffness
+    k11, k12, k21, k22 = stiffness_matrix(
+        wheel_stiffness, rail_stiffness, kH, mode_angle, mu, sliding_direction
+    )
+    # The steady state: K y_s = F_0 by Cramer's rule (det K = 0 only for a divergent case).
+    load = -sliding_direction * mu * normal_load * cos_q
+    det = k11 * k22 - k12 * k21
+    y_w = load * k22 / det
+    y_r = -k21 * load / det
+    f_n = kH * (y_w * sin_q - y_r)
+    c11 = wheel_damping + slope * (normal_load + f_n) / rolling_speed
+    creep_damping = c11 - wheel_damping
+    m = modes
+    exponents = quartic_exponents(
+        wheel_mass,
+        c11,
+        k11,
+        rail_mass,
+        rail_damping,
+        k22,
+        k12 * k21,
+        perturbed_exponent(m.eigenvalue_1, m.modal_damping_1, 1.0 + 0j, m.modal_mass_1,
+                           creep_damping),
+        perturbed_exponent(m.eigenvalue_2, m.modal_damping_2, m.forcing_factor_2,
+                           m.modal_mass_2, creep_damping),
+    )  # fmt: skip
+    return SteadySliding(mu, slope, y_w, y_r, f_n, c11, (k11, k12, k21, k22), exponents)
 
 
 @dataclass(frozen=True)
 class OperatingPoint:
-    """The linearised squeal system at the steady sliding state of every case.
+    """The linearised squeal system at the steady sliding state of every case of a batch
+    (:class:`SteadySliding` of each).
 
     Attributes
     ----------
@@ -75,12 +375,12 @@ class OperatingPoint:
     @property
     def mass(self) -> Array:
         """M, shape (..., 2, 2) [kg]."""
-        return _diagonal(self.wheel_mass, self.rail_mass)
+        return diagonal(self.wheel_mass, self.rail_mass)
 
     @property
     def damping(self) -> Array:
         """C, shape (..., 2, 2) [N·s/m]."""
-        return _diagonal(self.wheel_damping, self.rail_damping)
+        return diagonal(self.wheel_damping, self.rail_damping)
 
     @property
     def stiffness(self) -> Array:
@@ -113,234 +413,8 @@ class OperatingPoint:
         return result
 
 
-def operating_point(
-    case: CaseBatch,
-    slip_slope: Array,
-    sliding_slope: Array,
-    structure: coupling.LinearStructure,
-    modes: coupling.ModalCoupling,
-) -> OperatingPoint:
-    """The exact linearisation of (1)–(6) about the steady sliding state.
-
-    Parameters
-    ----------
-    case : CaseBatch
-    slip_slope, sliding_slope : numpy.ndarray
-        k_z1 and k_z2 of the case: the bilinear curve (15) is the case's creep curve where
-        the case gives both (NaN in the batch means not given); else the de Beer curve (5).
-    structure : domain.coupling.LinearStructure
-        The case's structure (its rail at the contact angle, (A.1)).
-    modes : domain.coupling.ModalCoupling
-        The closed-form modes: their eigenvalues start the root search and number the modes.
-
-    Returns
-    -------
-    OperatingPoint
-
-    Notes
-    -----
-    With s = sin q + d_w μ cos q, μ and μ′ at ξ_o, the steady state y_s solves
-    K y_s = (−d_w μ N cos q, 0), F_N,s = k_H (y_w,s sin q − y_r,s), and
-
-    .. math::
-
-        M = \\operatorname{diag}(m_w, m_r), \\quad
-        C = \\operatorname{diag}(c_w + μ′ (N + F_{N,s}) / V_0,\\ c_r), \\quad
-        K = \\begin{bmatrix} k_w + k_H s \\sin q & -k_H s \\\\
-                             -k_H \\sin q & k_r + k_H \\end{bmatrix}
-
-    The exponents are the roots of the quartic
-    (m_w s² + C_11 s + K_11)(m_r s² + c_r s + K_22) − K_12 K_21, found by Newton's method
-    from the closed-form modes perturbed by the damping (s_i ≈ i √λ_i − (c_i + k_Fi ΔC_11) /
-    2 m_i) and checked by their residual; a case whose
-    roots fail the check (two starts meeting one root, an overdamped or divergent mode) gets
-    numpy's eigenvalues of the 4×4 state matrix instead.
-
-    Examples
-    --------
-    Table 1 at θ_c = 0 and θ_A = 12 mrad; the nonlinear simulation grows at 1.859/s, (19)
-    gives 1.327/s (docs/MODEL.md §4a):
-
-    >>> from domain.parameters import MEEHAN2020
-    >>> from domain.prediction import linearise
-    >>> lin = linearise(CaseBatch.from_case(MEEHAN2020, angle_of_attack=0.012))
-    >>> op = lin.operating_point
-    >>> print(f"{op.pick(op.growth_rates)[0]:.3f} /s at {op.pick(op.frequencies)[0]:.1f} Hz")
-    1.851 /s at 1101.7 Hz
-    """
-    c = case
-    xi_o = creep.nominal_creepage(c.angle_of_attack, c.contact_angle)
-    bilinear = ~np.isnan(slip_slope) & ~np.isnan(sliding_slope)
-    given = creep.BilinearCreep(
-        slip_slope=np.where(bilinear, slip_slope, 1.0),
-        sliding_slope=np.where(bilinear, sliding_slope, 0.0),
-        critical_creep=c.critical_creep,
-    )
-    de_beer = (c.static_friction, c.contact_parameter, c.normal_load, c.rolling_speed)
-    mu = np.where(
-        bilinear, creep.bilinear_friction(xi_o, given), creep.de_beer_friction(xi_o, *de_beer)
-    )
-    slope = np.where(
-        bilinear, creep.bilinear_slope(xi_o, given), creep.de_beer_slope(xi_o, *de_beer)
-    )
-    sin_q, cos_q = np.sin(c.mode_angle), np.cos(c.mode_angle)
-    s = sin_q + c.sliding_direction * mu * cos_q
-    kH = c.contact_stiffness
-    k11 = c.wheel_stiffness + kH * s * sin_q
-    k12 = -kH * s
-    k21 = -kH * sin_q
-    k22 = floats(structure.rail_stiffness) + kH
-    # The steady state: K y_s = F_0 by Cramer's rule (det K = 0 only for a divergent case).
-    load = -c.sliding_direction * mu * c.normal_load * cos_q
-    with np.errstate(divide="ignore", invalid="ignore"):
-        det = k11 * k22 - k12 * k21
-        y_w = load * k22 / det
-        y_r = -k21 * load / det
-    f_n = kH * (y_w * sin_q - y_r)
-    c11 = c.wheel_damping + slope * (c.normal_load + f_n) / c.rolling_speed
-    # First-order perturbation of the closed-form modes by the damping, s ≈ i √λ_i −
-    # (c_i + k_Fi Δc_11) / 2 m_i, with Δc_11 the creep damping: Newton's start.
-    creep_damping = c11 - c.wheel_damping
-    guess = 1j * np.sqrt(modes.eigenvalues.astype(complex)) - (
-        modes.modal_damping + modes.forcing_factor * creep_damping[..., None]
-    ) / (2 * modes.modal_mass)
-    mw, mr, cr, c11, k11, k12, k21, k22 = np.broadcast_arrays(
-        structure.wheel_mass, structure.rail_mass, structure.rail_damping, c11, k11, k12, k21, k22
-    )
-    quartic = _Quartic(mw, c11, k11, mr, cr, k22, k12 * k21)
-    exponents, non_oscillatory = _exponents(quartic, guess)
-    return OperatingPoint(
-        friction=mu,
-        creep_slope=slope,
-        static_displacement=np.stack([y_w, y_r], -1),
-        static_normal_force=f_n,
-        wheel_mass=mw,
-        rail_mass=mr,
-        wheel_damping=c11,
-        rail_damping=cr,
-        stiffness_entries=np.stack([k11, k12, k21, k22], -1),
-        exponents=exponents,
-        non_oscillatory=non_oscillatory,
-    )
-
-
-def _diagonal(a: Array, b: Array) -> Array:
+def diagonal(a: Array, b: Array) -> Array:
+    """Diagonal 2×2 matrices of the entries ``a``, ``b``, shape (..., 2, 2)."""
     out = np.zeros((*np.shape(a), 2, 2))
     out[..., 0, 0], out[..., 1, 1] = a, b
     return out
-
-
-@dataclass(frozen=True)
-class _Quartic:
-    """(m_w s² + c11 s + k11)(m_r s² + c_r s + k22) − k12 k21 of every case, its coefficient
-    arrays of one shape (broadcast by :func:`operating_point`)."""
-
-    mw: Array
-    c11: Array
-    k11: Array
-    mr: Array
-    cr: Array
-    k22: Array
-    k12k21: Array
-
-    def take(self, where: NDArray[np.bool_]) -> _Quartic:
-        """The cases ``where``, one-dimensional."""
-        return _Quartic(*(getattr(self, f.name)[where] for f in fields(self)))
-
-
-def _exponents(q: _Quartic, guess: ComplexArray) -> tuple[ComplexArray, NDArray[np.bool_]]:
-    """The roots s (Im s ≥ 0) of the quartic, one from each start ``guess`` (..., 2), and
-    whether the fastest of all four roots is real and growing; see :func:`operating_point`."""
-    # Scaled by ω0 so that the coefficients are of order one: x = s/ω0, and the quartic is
-    # Q_w(x) Q_r(x) − κ with monic quadratics Q_w = x² + a_w x + b_w, Q_r = x² + a_r x + b_r.
-    with np.errstate(all="ignore"):
-        w0 = np.sqrt(np.maximum(np.abs(q.k11) / q.mw, np.abs(q.k22) / q.mr))
-        coefficients = [
-            np.ascontiguousarray(a, dtype=float).ravel()
-            for a in (
-                q.c11 / (q.mw * w0),
-                q.k11 / (q.mw * w0**2),
-                q.cr / (q.mr * w0),
-                q.k22 / (q.mr * w0**2),
-                q.k12k21 / (q.mw * q.mr * w0**4),
-            )
-        ]
-        x = np.ascontiguousarray((guess / w0[..., None]).reshape(-1, 2), dtype=complex)
-    a_w, b_w, a_r, b_r, kappa = coefficients
-    good = _newton(a_w, b_w, a_r, b_r, kappa, x, NEWTON_STEPS, RESIDUAL_TOLERANCE)
-    good = good.reshape(w0.shape)
-    s: ComplexArray = x.reshape(guess.shape) * w0[..., None]
-    # Two distinct roots of the upper half-plane and their conjugates are all four: none
-    # real. Only the fallback's cases can have a real root.
-    non_oscillatory = np.zeros(w0.shape, dtype=bool)
-    if not good.all():
-        s[~good], non_oscillatory[~good] = _numpy_exponents(q.take(~good), guess[~good])
-    return s, non_oscillatory
-
-
-@numba.njit(cache=True)
-def _newton(
-    a_w: Array, b_w: Array, a_r: Array, b_r: Array, kappa: Array, x: ComplexArray,
-    steps: int, tolerance: float,
-) -> NDArray[np.bool_]:  # fmt: skip
-    """Newton's method in place on both starts ``x[i]`` of each quartic
-    Q_w(x) Q_r(x) − κ; whether each case's two roots are accepted: a backward error
-    |P(x)| / Σ|a_k||x|^k within ``tolerance``, in the upper half-plane, and distinct."""
-    n = x.shape[0]
-    good = np.empty(n, dtype=np.bool_)
-    for i in range(n):
-        aw, bw, ar, br, k = a_w[i], b_w[i], a_r[i], b_r[i], kappa[i]
-        c3, c2 = aw + ar, bw + br + aw * ar
-        c1, c0 = aw * br + ar * bw, bw * br - k
-        ok = True
-        for j in range(2):
-            z = x[i, j]
-            for _ in range(steps):
-                qw = (z + aw) * z + bw
-                qr = (z + ar) * z + br
-                dp = (2 * z + aw) * qr + (2 * z + ar) * qw
-                if dp == 0:
-                    break
-                z = z - (qw * qr - k) / dp
-            p = ((z + aw) * z + bw) * ((z + ar) * z + br) - k
-            r = abs(z)
-            scale = (((r + abs(c3)) * r + abs(c2)) * r + abs(c1)) * r + abs(c0)
-            # Written to be False for NaN: such a case goes to numpy's eigenvalues.
-            if not (abs(p) <= tolerance * scale and z.imag > 0):
-                ok = False
-            x[i, j] = z
-        size = max(abs(x[i, 0]), abs(x[i, 1]), 1e-300)
-        if not abs(x[i, 0] - x[i, 1]) > 1e-6 * size:
-            ok = False
-        good[i] = ok
-    return good
-
-
-def _numpy_exponents(q: _Quartic, guess: ComplexArray) -> tuple[ComplexArray, NDArray[np.bool_]]:
-    """numpy's eigenvalues of the state matrix of one-dimensional cases, each start
-    ``guess`` (n, 2) taking the nearest; and whether the fastest of the four is real and
-    growing."""
-    n = q.mw.size
-    A = np.zeros((n, 4, 4))
-    A[:, 0, 2] = A[:, 1, 3] = 1.0
-    # K12 K21 is all the roots depend on: K12 = k12k21, K21 = 1 gives the same quartic.
-    A[:, 2, 0], A[:, 2, 1], A[:, 2, 2] = -q.k11 / q.mw, -q.k12k21 / q.mw, -q.c11 / q.mw
-    A[:, 3, 0], A[:, 3, 1], A[:, 3, 3] = -1.0 / q.mr, -q.k22 / q.mr, -q.cr / q.mr
-    # A case whose matrices overflowed has no roots: NaN, which computed() refuses.
-    finite = np.isfinite(A).all(axis=(1, 2))
-    roots = np.full((n, 4), np.nan + 0j)
-    roots[finite] = np.linalg.eigvals(A[finite])
-    # Each mode takes the root nearest its start among those of the upper half-plane (a real
-    # root stands for itself: a divergent or overdamped mode).
-    upper = np.where(roots.imag >= 0, roots, np.inf)
-    out = np.empty((n, 2), complex)
-    for i in range(2):
-        nearest = np.argmin(np.abs(upper - guess[:, i, None]), axis=-1)
-        out[:, i] = np.take_along_axis(upper, nearest[:, None], -1)[:, 0]
-        upper = upper.copy()
-        np.put_along_axis(upper, nearest[:, None], np.inf, -1)
-    fastest = np.take_along_axis(
-        roots, np.argmax(np.where(np.isnan(roots.real), -np.inf, roots.real), -1)[:, None], -1
-    )[:, 0]
-    real = np.abs(fastest.imag) <= 1e-9 * np.abs(fastest)
-    return out, real & (fastest.real > 0)

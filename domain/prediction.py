@@ -1,4 +1,4 @@
-"""The analytical squeal prediction of Meehan (2020), a whole batch of cases per call.
+"""The analytical squeal prediction of Meehan (2020): one compiled loop over a batch's cases.
 
 References
 ----------
@@ -8,21 +8,21 @@ References
 
 from __future__ import annotations
 
-import os
-from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, fields, is_dataclass
+import math
+from dataclasses import dataclass
 from enum import IntEnum, IntFlag
-from itertools import pairwise
-from typing import Any, TypeVar
+from typing import Any, NamedTuple, cast
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from domain import amplitude, coupling, creep
+from domain import amplitude, columns, coupling
 from domain.arrays import Array
-from domain.batch import CaseBatch
-from domain.operating_point import OperatingPoint, operating_point
+from domain.batch import CaseBatch, Columns
+from domain.compiled import MAX_THREADS, equation, kernel, parallel_kernel
+from domain.coupling import Regime
+from domain.linearisation import CaseLinearisation, linearise_row
 
 #: |f_np| above which the paper's analytical errors exceeded 3 dB (36).
 NON_PROPORTIONALITY_LIMIT = 500.0
@@ -69,31 +69,6 @@ class Unpredictable(IntEnum):
     NEGATIVE_FRICTION = 3
     #: An always-defined output is not finite (an overflow or a singular system).
     NOT_FINITE = 4
-
-
-def unpredictable(lin: Linearisation, required: Sequence[Array]) -> NDArray[np.int8]:
-    """:class:`Unpredictable` codes of a linearised batch whose outputs ``required`` must be
-    finite; the first reason that applies."""
-    finite = np.ones(lin.friction.shape, dtype=bool)
-    for a in required:
-        finite &= np.isfinite(a) if a.ndim == finite.ndim else np.isfinite(a).all(axis=-1)
-    op = lin.operating_point
-    result: NDArray[np.int8] = np.select(
-        [
-            lin.modes.statically_divergent(),
-            op.non_oscillatory,
-            op.friction < 0,
-            ~finite,
-        ],
-        [
-            Unpredictable.STATIC_DIVERGENCE,
-            Unpredictable.NON_OSCILLATORY_GROWTH,
-            Unpredictable.NEGATIVE_FRICTION,
-            Unpredictable.NOT_FINITE,
-        ],
-        Unpredictable.NONE,
-    ).astype(np.int8)
-    return result
 
 
 class ScopeWarning(IntFlag):
@@ -152,106 +127,289 @@ SCOPE_WARNING_TEXT: dict[ScopeWarning, str] = {
 }
 
 
-@dataclass(frozen=True)
-class Linearisation:
-    """The linearised squeal system of a batch: creep slopes and closed-form modes."""
+@equation
+def unpredictable_reason(
+    divergent: bool, non_oscillatory: bool, friction: float, finite: bool
+) -> int:
+    """The :class:`Unpredictable` code of a case: the first reason that applies.
 
-    case: CaseBatch
-    nominal_creepage: Array
-    friction: Array
-    slip_slope: Array
-    sliding_slope: Array
-    creep_slope: Array
-    analytical_contact_parameter: Array
-    structure: coupling.LinearStructure
-    modes: coupling.ModalCoupling
-    effective_damping: Array  # (..., 2) [N·s/m], with c_si (c_si− under stiffness coupling)
-    growth_rates: Array  # (..., 2) [1/s], σ_i of (19) with c_si
-    operating_point: OperatingPoint  # the exact linearisation at the steady state (§4a)
-
-    def growth_rate_pairs(self) -> Array:
-        """σ_i with (c_si−, c_si+) of (21), shape (..., 2, 2) [1/s]: under stiffness coupling
-        the growing and the decaying member of the coupled pair."""
-        m, c = self.modes, self.case
-        c_eff = coupling.effective_damping(
-            m.system_modal_damping_pair,
-            m.forcing_factor.real[..., None],
-            self.creep_slope[..., None, None],
-            self.analytical_contact_parameter[..., None, None],
-            c.rolling_speed[..., None, None],
-        )
-        return coupling.growth_rate(c_eff, m.modal_mass[..., None])
-
-    def matrices(self) -> tuple[Array, Array, Array]:
-        """M, C_lin, K of the linearised system, C_lin with the creep slope on the wheel."""
-        c = self.case
-        M, C, K = coupling.structural_matrices(self.structure)
-        C = C.copy()
-        C[..., 0, 0] += self.creep_slope * self.analytical_contact_parameter / c.rolling_speed
-        return M, C, K
-
-    def exact(self) -> coupling.ExactModes:
-        """Exact complex eigenvalues of the linearised system (the cross-check of (19))."""
-        return coupling.exact_modes(*self.matrices())
-
-
-#: The fields of the linearised structure that the batch holds as they are (all but μ).
-_STRUCTURE_FROM_BATCH = tuple(
-    f.name for f in fields(coupling.LinearStructure) if f.name != "friction"
-)
-
-
-def linearise(case: CaseBatch) -> Linearisation:
-    """Creep slopes, nominal friction and the closed-form modes of every case.
-
-    The friction coefficient in the coupling terms is the de Beer value at the nominal
-    creepage, μ(ξ_o) (docs/MODEL.md §3 *Reading*); the growth uses the bilinear slope at ξ_o,
-    k_z2 beyond the critical creep and k_z1 below it, with k_z3a = N/ξ_c (§4 *Reading*).
+    Parameters
+    ----------
+    divergent : bool
+        The structure diverges statically (:func:`domain.coupling.modal_coupling`).
+    non_oscillatory : bool
+        The fastest exponent at the operating point is real and growing.
+    friction : float
+        μ(ξ_o) of the case's creep curve at the operating point [-].
+    finite : bool
+        Every output that must have a value has one.
 
     Examples
     --------
-    >>> from domain.parameters import MEEHAN2020
-    >>> lin = linearise(CaseBatch.from_case(MEEHAN2020))
-    >>> print(f"{lin.slip_slope[0]:.4f} {lin.sliding_slope[0]:.4f} {lin.friction[0]:.4f}")
-    0.3801 -0.0301 0.3308
+    >>> Unpredictable(unpredictable_reason(False, False, -0.1, True)).name
+    'NEGATIVE_FRICTION'
     """
-    c = case
-    xi_o = creep.nominal_creepage(c.angle_of_attack, c.contact_angle)
-    de_beer = (c.static_friction, c.contact_parameter, c.normal_load, c.rolling_speed)
-    mu = creep.de_beer_friction(xi_o, *de_beer)
-    tuned = creep.bilinear_slopes(xi_o, c.critical_creep, *de_beer)
-    kz1 = np.where(np.isnan(c.slip_slope), tuned.slip_slope, c.slip_slope)
-    kz2 = np.where(np.isnan(c.sliding_slope), tuned.sliding_slope, c.sliding_slope)
-    kz = np.where(xi_o > c.critical_creep, kz2, kz1)
-    kz3a = creep.analytical_contact_parameter(c.normal_load, c.critical_creep)
-    # Every parameter of the structure is the batch's (the rail's rotated by (A.1)) but μ.
-    structure = coupling.LinearStructure(
-        **{name: getattr(c, name) for name in _STRUCTURE_FROM_BATCH},
-        friction=mu,
+    if divergent:
+        return Unpredictable.STATIC_DIVERGENCE.value
+    if non_oscillatory:
+        return Unpredictable.NON_OSCILLATORY_GROWTH.value
+    if friction < 0:
+        return Unpredictable.NEGATIVE_FRICTION.value
+    if not finite:
+        return Unpredictable.NOT_FINITE.value
+    return Unpredictable.NONE.value
+
+
+class CasePrediction(NamedTuple):
+    """The analytical prediction of one case; see :class:`SquealPrediction`."""
+
+    squeal: bool
+    velocity_amplitude: float
+    velocity_amplitude_taylor: float
+    spl: float
+    frequency: float
+    growth_rate: float
+    mode: int
+    closed_form_squeal: bool
+    closed_form_growth_rate: float
+    modal_damping: float
+    amplitude_status: int
+    warnings: int
+    within_creep_model: bool
+    non_proportionality: float
+    reverse_sliding_limit: float
+    unpredictable: int
+
+
+#: ScopeWarning's bits as an IntEnum, which the compiled code can read (numba types no IntFlag).
+_Flag = cast(Any, IntEnum("_Flag", {w.name: w.value for w in ScopeWarning if w.name}))
+
+_LOW_BAND = (2 * math.pi * FREQUENCY_BAND[0]) ** 2
+_HIGH_BAND = (2 * math.pi * FREQUENCY_BAND[1]) ** 2
+
+
+@equation
+def _outside_band(frequency_squared: float) -> bool:
+    return frequency_squared < _LOW_BAND or frequency_squared > _HIGH_BAND
+
+
+@equation
+def predict_case(
+    lin: CaseLinearisation,
+    wheel_mass: float,
+    wheel_damping: float,
+    mode_angle: float,
+    contact_angle: float,
+    critical_creep: float,
+    static_friction: float,
+    angle_of_attack: float,
+    rolling_speed: float,
+    spl_offset: float,
+) -> CasePrediction:
+    """Squeal occurrence, amplitude and SPL of one linearised case.
+
+    The verdict, growth rate, frequency and mode are those of the fastest-growing exponent of
+    the exact linearisation at the steady sliding state (:mod:`domain.operating_point`). The
+    closed form explains them: its dominant mode has the larger σ_i of (19), and where both
+    verdicts are squeal its amplitude solves the energy balance (23) with c_si and k_Fi of that
+    mode; (24) is given beside it. The scope checks of docs/MODEL.md §5 become
+    :class:`ScopeWarning` flags.
+    """
+    m, op = lin.modes, lin.steady
+    sigma_1, sigma_2 = lin.growth_rates
+    # The closed form's dominant mode: the larger σ_i (the first on a tie).
+    if sigma_1 >= sigma_2 or math.isnan(sigma_1):
+        sigma, c_s, k_F = sigma_1, m.system_modal_damping_1[0], 1.0
+    else:
+        sigma, c_s, k_F = sigma_2, m.system_modal_damping_2[0], m.forcing_factor_2.real
+    closed_form_squeal = sigma > 0
+    # The verdict, its growth and frequency: the operating point (§4a).
+    e = op.exponents
+    first = e.mode_1.real >= e.mode_2.real or math.isnan(e.mode_1.real)
+    s = e.mode_1 if first else e.mode_2
+    growth, frequency = s.real, abs(s.imag) / (2 * math.pi)
+    squeal = growth > 0
+    sliding = lin.nominal_creepage > critical_creep
+    kz1, kz2, kz3a = lin.slip_slope, lin.sliding_slope, lin.contact_parameter
+    ratio = amplitude.energy_balance_ratio(c_s, k_F, kz1, kz2, kz3a, rolling_speed)
+    margin = amplitude.attack_margin(angle_of_attack, contact_angle, critical_creep, mode_angle)
+    solved = amplitude.velocity_amplitude(ratio, rolling_speed, margin)
+    taylor = amplitude.velocity_amplitude_taylor(c_s, k_F, kz1, kz2, kz3a, rolling_speed, margin)
+    # σ > 0 with R ≥ 0 can only come from a negative forcing factor: reported unbounded
+    # rather than a number invented.
+    if not squeal:
+        status = AmplitudeStatus.NO_SQUEAL
+    elif not closed_form_squeal:
+        status = AmplitudeStatus.CLOSED_FORM_STABLE
+    elif not sliding:
+        status = AmplitudeStatus.SLIP_REGION
+    elif ratio <= -math.pi or not math.isfinite(solved):
+        status = AmplitudeStatus.UNBOUNDED
+    else:
+        status = AmplitudeStatus.SOLVED
+    if status == AmplitudeStatus.NO_SQUEAL:
+        A, taylor = 0.0, 0.0
+    elif status == AmplitudeStatus.SOLVED:
+        A = solved
+    else:
+        A = math.nan
+    if not sliding or status == AmplitudeStatus.CLOSED_FORM_STABLE:
+        taylor = math.nan if status != AmplitudeStatus.NO_SQUEAL else 0.0
+    spl = amplitude.sound_pressure_level(A, spl_offset)
+    limit = amplitude.reverse_sliding_limit(
+        angle_of_attack, contact_angle, critical_creep, rolling_speed, mode_angle
     )
-    modes = coupling.modal_coupling(structure)
-    c_eff = coupling.effective_damping(
-        modes.system_modal_damping,
-        modes.forcing_factor.real,
-        kz[..., None],
-        kz3a[..., None],
-        c.rolling_speed[..., None],
+    f_np = coupling.non_proportionality(
+        wheel_mass, wheel_damping, lin.rail_mass, lin.rail_damping, mode_angle, m.s
     )
-    sigma = coupling.growth_rate(c_eff, modes.modal_mass)
-    return Linearisation(
-        case=c,
-        nominal_creepage=xi_o,
-        friction=mu,
-        slip_slope=kz1,
-        sliding_slope=kz2,
-        creep_slope=kz,
-        analytical_contact_parameter=kz3a,
-        structure=structure,
-        modes=modes,
-        effective_damping=c_eff,
-        growth_rates=sigma,
-        operating_point=operating_point(c, c.slip_slope, c.sliding_slope, structure, modes),
+    W = _Flag
+    warnings = 0
+    if limit < A:
+        warnings |= W.REVERSE_SLIDING
+    if spl > HIGH_SPL_LIMIT:
+        warnings |= W.HIGH_SPL
+    if abs(f_np) > NON_PROPORTIONALITY_LIMIT:
+        warnings |= W.NON_PROPORTIONAL_DAMPING
+    if status == AmplitudeStatus.SLIP_REGION:
+        warnings |= W.SLIP_REGION
+    if status == AmplitudeStatus.UNBOUNDED:
+        warnings |= W.UNBOUNDED
+    if m.regime == Regime.STIFFNESS_COUPLING:
+        warnings |= W.STIFFNESS_COUPLING
+    if rolling_speed > HIGH_SPEED_LIMIT:
+        warnings |= W.HIGH_SPEED
+    if _outside_band(m.wheel_frequency_squared):
+        warnings |= W.WHEEL_FREQUENCY
+    if _outside_band(m.rail_frequency_squared):
+        warnings |= W.RAIL_FREQUENCY
+    if static_friction > HIGH_FRICTION_LIMIT:
+        warnings |= W.HIGH_FRICTION
+    if squeal != closed_form_squeal:
+        warnings |= W.CLOSED_FORM_DISAGREES
+    finite = (
+        math.isfinite(frequency)
+        and math.isfinite(growth)
+        and math.isfinite(sigma)
+        and math.isfinite(c_s)
+        and math.isfinite(limit)
+        and math.isfinite(lin.friction)
+        and math.isfinite(lin.nominal_creepage)
+        and math.isfinite(kz1)
+        and math.isfinite(kz2)
     )
+    return CasePrediction(
+        squeal,
+        A,
+        taylor,
+        spl,
+        frequency,
+        growth,
+        1 if first else 2,
+        closed_form_squeal,
+        sigma,
+        c_s,
+        status.value,
+        warnings,
+        math.isfinite(A) and not limit < A,
+        f_np,
+        limit,
+        unpredictable_reason(m.statically_divergent, e.non_oscillatory, op.friction, finite),
+    )
+
+
+class _Real(IntEnum):
+    """Rows of the prediction's real outputs."""
+
+    VELOCITY_AMPLITUDE = 0
+    VELOCITY_AMPLITUDE_TAYLOR = 1
+    SPL = 2
+    FREQUENCY = 3
+    GROWTH_RATE = 4
+    CLOSED_FORM_GROWTH_RATE = 5
+    MODAL_DAMPING = 6
+    NON_PROPORTIONALITY = 7
+    REVERSE_SLIDING_LIMIT = 8
+    FRICTION = 9
+    NOMINAL_CREEPAGE = 10
+    SLIP_SLOPE = 11
+    SLIDING_SLOPE = 12
+    LOCAL_SLOPE = 13
+    WHEEL_DISPLACEMENT = 14
+    RAIL_DISPLACEMENT = 15
+    WARNINGS = 16
+
+
+class _Code(IntEnum):
+    """Rows of the prediction's small-integer outputs."""
+
+    SQUEAL = 0
+    MODE = 1
+    CLOSED_FORM_SQUEAL = 2
+    REGIME = 3
+    COUPLING_EFFECT = 4
+    AMPLITUDE_STATUS = 5
+    AMPLITUDE_SOURCE = 6
+    WITHIN_CREEP_MODEL = 7
+    UNPREDICTABLE = 8
+
+
+@equation
+def _predict_row(c: Columns, i: int, out: NDArray[np.float64], codes: NDArray[np.int8]) -> None:
+    R, K = _Real, _Code
+    lin = linearise_row(c, i)
+    p = predict_case(
+        lin,
+        c[columns.WHEEL_MASS][i],
+        c[columns.WHEEL_DAMPING][i],
+        c[columns.MODE_ANGLE][i],
+        c[columns.CONTACT_ANGLE][i],
+        c[columns.CRITICAL_CREEP][i],
+        c[columns.STATIC_FRICTION][i],
+        c[columns.ANGLE_OF_ATTACK][i],
+        c[columns.ROLLING_SPEED][i],
+        c[columns.SPL_OFFSET][i],
+    )
+    out[R.VELOCITY_AMPLITUDE, i] = p.velocity_amplitude
+    out[R.VELOCITY_AMPLITUDE_TAYLOR, i] = p.velocity_amplitude_taylor
+    out[R.SPL, i] = p.spl
+    out[R.FREQUENCY, i] = p.frequency
+    out[R.GROWTH_RATE, i] = p.growth_rate
+    out[R.CLOSED_FORM_GROWTH_RATE, i] = p.closed_form_growth_rate
+    out[R.MODAL_DAMPING, i] = p.modal_damping
+    out[R.NON_PROPORTIONALITY, i] = p.non_proportionality
+    out[R.REVERSE_SLIDING_LIMIT, i] = p.reverse_sliding_limit
+    out[R.FRICTION, i] = lin.friction
+    out[R.NOMINAL_CREEPAGE, i] = lin.nominal_creepage
+    out[R.SLIP_SLOPE, i] = lin.slip_slope
+    out[R.SLIDING_SLOPE, i] = lin.sliding_slope
+    out[R.LOCAL_SLOPE, i] = lin.steady.creep_slope
+    out[R.WHEEL_DISPLACEMENT, i] = lin.steady.wheel_displacement
+    out[R.RAIL_DISPLACEMENT, i] = lin.steady.rail_displacement
+    out[R.WARNINGS, i] = p.warnings
+    codes[K.SQUEAL, i] = p.squeal
+    codes[K.MODE, i] = p.mode
+    codes[K.CLOSED_FORM_SQUEAL, i] = p.closed_form_squeal
+    codes[K.REGIME, i] = lin.modes.regime
+    codes[K.COUPLING_EFFECT, i] = coupling.coupling_effect(lin.modes.coupling_factor)
+    codes[K.AMPLITUDE_STATUS, i] = p.amplitude_status
+    solved = p.amplitude_status == AmplitudeStatus.SOLVED
+    codes[K.AMPLITUDE_SOURCE, i] = (
+        AmplitudeSource.ENERGY_BALANCE if solved else AmplitudeSource.NONE
+    )
+    codes[K.WITHIN_CREEP_MODEL, i] = p.within_creep_model
+    codes[K.UNPREDICTABLE, i] = p.unpredictable
+
+
+@kernel
+def _predict_rows(c: Columns, out: NDArray[np.float64], codes: NDArray[np.int8]) -> None:
+    for i in range(out.shape[1]):
+        _predict_row(c, i, out, codes)
+
+
+@parallel_kernel
+def _predict_rows_parallel(c: Columns, out: NDArray[np.float64], codes: NDArray[np.int8]) -> None:
+    for i in numba.prange(out.shape[1]):
+        _predict_row(c, i, out, codes)
 
 
 @dataclass(frozen=True)
@@ -295,8 +453,16 @@ class SquealPrediction:
         f_np (36) [-]; ±inf for one-way coupling.
     reverse_sliding_limit : numpy.ndarray
         Amplitude at which the creep reaches reverse full sliding [m/s].
-    linearisation : Linearisation
-        The creep slopes, friction and modal solution behind the prediction.
+    friction, nominal_creepage, slip_slope, sliding_slope : numpy.ndarray
+        μ(ξ_o) of (5) [-], ξ_o [-], and k_z1, k_z2 (the case's or tuned by (35)) [-].
+    local_slope : numpy.ndarray
+        dμ/dξ of the case's creep curve at ξ_o [-].
+    static_displacement : numpy.ndarray, (..., 2)
+        Wheel and rail displacement of the steady sliding state [m].
+    unpredictable_code : numpy.ndarray of int8
+        :class:`Unpredictable` codes; see :meth:`unpredictable`.
+    case : CaseBatch
+        The batch predicted.
     """
 
     squeal: NDArray[np.bool_]
@@ -317,7 +483,14 @@ class SquealPrediction:
     within_creep_model: NDArray[np.bool_]
     non_proportionality: Array
     reverse_sliding_limit: Array
-    linearisation: Linearisation
+    friction: Array
+    nominal_creepage: Array
+    slip_slope: Array
+    sliding_slope: Array
+    local_slope: Array
+    static_displacement: Array
+    unpredictable_code: NDArray[np.int8]
+    case: CaseBatch
 
     def unpredictable(self) -> NDArray[np.int8]:
         """:class:`Unpredictable` codes: why a case has no prediction (NONE where it has).
@@ -326,24 +499,17 @@ class SquealPrediction:
         state that diverges without oscillating, a negative friction coefficient, an overflow
         or a singular system; such a case has no prediction, and a caller must not read one.
         """
-        lin = self.linearisation
-        required = (
-            self.frequency,
-            self.growth_rate,
-            self.closed_form_growth_rate,
-            self.modal_damping,
-            self.reverse_sliding_limit,
-            lin.friction,
-            lin.nominal_creepage,
-            lin.slip_slope,
-            lin.sliding_slope,
-        )
-        return unpredictable(lin, required)
+        return self.unpredictable_code
 
     def computed(self) -> NDArray[np.bool_]:
         """Cases with a prediction (:meth:`unpredictable` is NONE)."""
-        result: NDArray[np.bool_] = self.unpredictable() == Unpredictable.NONE
+        result: NDArray[np.bool_] = self.unpredictable_code == Unpredictable.NONE
         return result
+
+
+#: Smallest batch worth the cores [cases]: below it the thread pool's start costs more than
+#: it saves.
+PARALLEL_THRESHOLD = 20_000
 
 
 def predict(case: CaseBatch, workers: int | None = None) -> SquealPrediction:
@@ -354,9 +520,10 @@ def predict(case: CaseBatch, workers: int | None = None) -> SquealPrediction:
     case : CaseBatch
         The batch.
     workers : int, optional
-        Threads for a large one-dimensional batch (default: the number of cores). numpy
-        releases the GIL inside its array loops, so chunks of one batch run in parallel;
-        batches under ``2 * PARALLEL_CHUNK`` cases run in the calling thread.
+        Threads for a batch of at least :data:`PARALLEL_THRESHOLD` cases (default: numba's
+        thread count, the number of cores); ``1`` keeps every batch in the calling thread.
+        Smaller batches always run in the calling thread, which never starts numba's thread
+        pool (a process that forks afterwards must not have started it).
 
     Returns
     -------
@@ -364,12 +531,8 @@ def predict(case: CaseBatch, workers: int | None = None) -> SquealPrediction:
 
     Notes
     -----
-    The verdict, growth rate, frequency and mode are those of the fastest-growing exponent of
-    the exact linearisation at the steady sliding state (:mod:`domain.operating_point`). The
-    closed form explains them: its dominant mode has the larger σ_i of (19), and where both
-    verdicts are squeal its amplitude solves the energy balance (23) with c_si and k_Fi of that
-    mode; (24) is given beside it.
-    The scope checks of docs/MODEL.md §5 become :class:`ScopeWarning` flags.
+    One compiled loop over the cases: :func:`domain.linearisation.linearise_case` and
+    :func:`predict_case` of each, written straight into the result's arrays.
 
     Examples
     --------
@@ -385,150 +548,56 @@ def predict(case: CaseBatch, workers: int | None = None) -> SquealPrediction:
     ----------
     .. [1] Meehan (2020), eqs. (9), (17)–(24), (36).
     """
-    n = case.wheel_mass.size
-    threads = min(workers or os.cpu_count() or 1, n // PARALLEL_CHUNK)
-    if case.wheel_mass.ndim != 1 or threads < 2:
-        return _predict(case)
-    bounds = np.linspace(0, n, threads + 1).astype(int)
-    chunks = [_slice(case, slice(a, b)) for a, b in pairwise(bounds.tolist())]
-    with ThreadPoolExecutor(max_workers=threads) as pool:
-        parts = list(pool.map(_predict, chunks))
-    return _concatenate(parts)
+    shape = case.shape
+    n = int(np.prod(shape))
+    out = np.empty((len(_Real), n))
+    codes = np.empty((len(_Code), n), dtype=np.int8)
+    threads = MAX_THREADS if workers is None else workers
+    if n >= PARALLEL_THRESHOLD and threads > 1:
+        numba.set_num_threads(min(threads, MAX_THREADS))
+        _predict_rows_parallel(case.columns(), out, codes)
+    else:
+        _predict_rows(case.columns(), out, codes)
+    R, K = _Real, _Code
 
+    def real(row: int) -> Array:
+        result: Array = out[row].reshape(shape)
+        return result
 
-#: Smallest chunk worth a thread of its own [cases].
-PARALLEL_CHUNK = 20_000
+    def code(row: int) -> NDArray[np.int8]:
+        result: NDArray[np.int8] = codes[row].reshape(shape)
+        return result
 
-_T = TypeVar("_T")
-
-
-def _slice(obj: _T, index: slice) -> _T:
-    """The same dataclass with every array (and nested dataclass) cut to ``index``."""
-    values = {}
-    for f in fields(obj):  # type: ignore[arg-type]
-        v = getattr(obj, f.name)
-        values[f.name] = _slice(v, index) if is_dataclass(v) else v[index]
-    return type(obj)(**values)
-
-
-def _concatenate(parts: Sequence[_T]) -> _T:
-    """Join dataclasses of array chunks along the batch axis."""
-    first = parts[0]
-    values = {}
-    for f in fields(first):  # type: ignore[arg-type]
-        items = [getattr(p, f.name) for p in parts]
-        values[f.name] = (
-            _concatenate(items) if is_dataclass(items[0]) else np.concatenate(items, axis=0)
-        )
-    return type(first)(**values)
-
-
-def _predict(case: CaseBatch) -> SquealPrediction:
-    lin = linearise(case)
-    c, modes = case, lin.modes
-    dominant = np.argmax(lin.growth_rates, axis=-1)[..., None]
-
-    def pick(x: NDArray[Any]) -> NDArray[Any]:
-        return np.take_along_axis(x, dominant, axis=-1)[..., 0]
-
-    sigma: Array = pick(lin.growth_rates)
-    c_s: Array = pick(modes.system_modal_damping)
-    k_F: Array = pick(modes.forcing_factor.real)
-    closed_form_squeal = sigma > 0
-    # The verdict, its growth and frequency: the operating point (§4a); the closed form
-    # explains it and gives the level through (23).
-    op = lin.operating_point
-    growth: Array = op.pick(op.growth_rates)
-    frequency: Array = op.pick(op.frequencies)
-    squeal = growth > 0
-    sliding = lin.nominal_creepage > c.critical_creep
-    limit_cycle = amplitude.ModalCreep(
-        c_s,
-        k_F,
-        lin.slip_slope,
-        lin.sliding_slope,
-        lin.analytical_contact_parameter,
-        c.rolling_speed,
-    )
-    ratio = amplitude.energy_balance_ratio(limit_cycle)
-    margin = amplitude.attack_margin(
-        c.angle_of_attack, c.contact_angle, c.critical_creep, c.mode_angle
-    )
-    solved = amplitude.velocity_amplitude(ratio, c.rolling_speed, margin)
-    taylor = amplitude.velocity_amplitude_taylor(limit_cycle, margin)
-    status = np.select(
-        [~squeal, ~closed_form_squeal, ~sliding, ratio <= -np.pi, np.isfinite(solved)],
-        [
-            AmplitudeStatus.NO_SQUEAL,
-            AmplitudeStatus.CLOSED_FORM_STABLE,
-            AmplitudeStatus.SLIP_REGION,
-            AmplitudeStatus.UNBOUNDED,
-            AmplitudeStatus.SOLVED,
-        ],
-        # σ > 0 with R ≥ 0 can only come from a negative forcing factor; report it unbounded
-        # rather than invent a number.
-        AmplitudeStatus.UNBOUNDED,
-    ).astype(np.int8)
-    A = np.where(status == AmplitudeStatus.SOLVED, solved, np.nan)
-    A = np.where(status == AmplitudeStatus.NO_SQUEAL, 0.0, A)
-    taylor = np.where(status == AmplitudeStatus.NO_SQUEAL, 0.0, np.where(sliding, taylor, np.nan))
-    taylor = np.where(status == AmplitudeStatus.CLOSED_FORM_STABLE, np.nan, taylor)
-    spl = amplitude.sound_pressure_level(A, c.spl_offset)
-    limit = amplitude.reverse_sliding_limit(
-        c.angle_of_attack, c.contact_angle, c.critical_creep, c.rolling_speed, c.mode_angle
-    )
-    f_np = coupling.non_proportionality(
-        c.wheel_mass,
-        c.wheel_damping,
-        lin.structure.rail_mass,
-        lin.structure.rail_damping,
-        c.mode_angle,
-        modes.s,
-    )
-    W = ScopeWarning
-    warnings = (
-        np.where(limit < A, W.REVERSE_SLIDING, 0)
-        | np.where(spl > HIGH_SPL_LIMIT, W.HIGH_SPL, 0)
-        | np.where(np.abs(f_np) > NON_PROPORTIONALITY_LIMIT, W.NON_PROPORTIONAL_DAMPING, 0)
-        | np.where(status == AmplitudeStatus.SLIP_REGION, W.SLIP_REGION, 0)
-        | np.where(status == AmplitudeStatus.UNBOUNDED, W.UNBOUNDED, 0)
-        | np.where(modes.regime == coupling.Regime.STIFFNESS_COUPLING, W.STIFFNESS_COUPLING, 0)
-        | np.where(c.rolling_speed > HIGH_SPEED_LIMIT, W.HIGH_SPEED, 0)
-        | np.where(_outside_band(modes.wheel_frequency_squared), W.WHEEL_FREQUENCY, 0)
-        | np.where(_outside_band(modes.rail_frequency_squared), W.RAIL_FREQUENCY, 0)
-        | np.where(c.static_friction > HIGH_FRICTION_LIMIT, W.HIGH_FRICTION, 0)
-        | np.where(squeal != closed_form_squeal, W.CLOSED_FORM_DISAGREES, 0)
-    ).astype(np.int16)
-    within = np.isfinite(A) & ~(limit < A)
     return SquealPrediction(
-        squeal=squeal,
-        velocity_amplitude=A,
-        velocity_amplitude_taylor=taylor,
-        spl=spl,
-        frequency=frequency,
-        growth_rate=growth,
-        mode=(op.dominant + 1).astype(np.int8),
-        closed_form_squeal=closed_form_squeal,
-        closed_form_growth_rate=sigma,
-        regime=modes.regime,
-        coupling_effect=coupling.coupling_effect(modes.coupling_factor),
-        modal_damping=c_s,
-        amplitude_status=status,
-        amplitude_source=np.where(
-            status == AmplitudeStatus.SOLVED, AmplitudeSource.ENERGY_BALANCE, AmplitudeSource.NONE
-        ).astype(np.int8),
-        warnings=warnings,
-        within_creep_model=within,
-        non_proportionality=f_np,
-        reverse_sliding_limit=limit,
-        linearisation=lin,
+        squeal=code(K.SQUEAL).view(np.bool_),
+        velocity_amplitude=real(R.VELOCITY_AMPLITUDE),
+        velocity_amplitude_taylor=real(R.VELOCITY_AMPLITUDE_TAYLOR),
+        spl=real(R.SPL),
+        frequency=real(R.FREQUENCY),
+        growth_rate=real(R.GROWTH_RATE),
+        mode=code(K.MODE),
+        closed_form_squeal=code(K.CLOSED_FORM_SQUEAL).view(np.bool_),
+        closed_form_growth_rate=real(R.CLOSED_FORM_GROWTH_RATE),
+        regime=code(K.REGIME),
+        coupling_effect=code(K.COUPLING_EFFECT),
+        modal_damping=real(R.MODAL_DAMPING),
+        amplitude_status=code(K.AMPLITUDE_STATUS),
+        amplitude_source=code(K.AMPLITUDE_SOURCE),
+        warnings=real(R.WARNINGS).astype(np.int16),
+        within_creep_model=code(K.WITHIN_CREEP_MODEL).view(np.bool_),
+        non_proportionality=real(R.NON_PROPORTIONALITY),
+        reverse_sliding_limit=real(R.REVERSE_SLIDING_LIMIT),
+        friction=real(R.FRICTION),
+        nominal_creepage=real(R.NOMINAL_CREEPAGE),
+        slip_slope=real(R.SLIP_SLOPE),
+        sliding_slope=real(R.SLIDING_SLOPE),
+        local_slope=real(R.LOCAL_SLOPE),
+        static_displacement=np.stack(
+            [real(R.WHEEL_DISPLACEMENT), real(R.RAIL_DISPLACEMENT)], axis=-1
+        ),
+        unpredictable_code=code(K.UNPREDICTABLE),
+        case=case,
     )
-
-
-def _outside_band(frequency_squared: Array) -> NDArray[np.bool_]:
-    low, high = (2 * np.pi * np.array(FREQUENCY_BAND)) ** 2
-    result: NDArray[np.bool_] = (frequency_squared < low) | (frequency_squared > high)
-    return result
 
 
 def scope_warning_texts(flags: int) -> list[str]:

@@ -2,29 +2,27 @@
 
 from __future__ import annotations
 
-import numpy as np
-from numpy.typing import ArrayLike
+import math
 
-from domain.arrays import Array
+from domain.compiled import equation
 
 
-def rail_at_contact_angle(
-    vertical: ArrayLike, lateral: ArrayLike, contact_angle: ArrayLike
-) -> Array:
+@equation
+def rail_at_contact_angle(vertical: float, lateral: float, contact_angle: float) -> float:
     r"""Rotate a rail modal parameter to the contact direction, equation (A.1).
 
     Parameters
     ----------
-    vertical : array_like
+    vertical : float
         Vertical modal mass [kg], damping [N·s/m] or stiffness [N/m].
-    lateral : array_like
+    lateral : float
         Lateral modal parameter of the same kind.
-    contact_angle : array_like
+    contact_angle : float
         Contact angle θ_c [rad].
 
     Returns
     -------
-    numpy.ndarray
+    float
         The parameter at the contact angle, in the unit of the inputs.
 
     Notes
@@ -44,8 +42,6 @@ def rail_at_contact_angle(
     ----------
     .. [1] P. A. Meehan, J. Sound Vib. 465 (2020) 115025, Appendix A, eq. (34)/(A.1).
     """
-    cos2 = np.cos(np.asarray(contact_angle, float)) ** 2
-    v = np.asarray(vertical, float)
+    sin2 = math.sin(contact_angle) ** 2
     # v cos² + l sin² written with one trigonometric evaluation.
-    result: Array = v + (np.asarray(lateral, float) - v) * (1.0 - cos2)
-    return result
+    return vertical + (lateral - vertical) * sin2

@@ -114,7 +114,6 @@ def _warnings(flags: int) -> list[Any]:
 def prediction_records(p: SquealPrediction) -> list[Any]:
     """One /predict record per case, in batch order, as structs that encode to the
     :class:`service.schemas.Prediction` JSON (field for field)."""
-    lin = p.linearisation
     columns = zip(
         p.squeal.tolist(),
         _nullable(p.spl),
@@ -129,11 +128,11 @@ def prediction_records(p: SquealPrediction) -> list[Any]:
         _labels(p.regime, REGIME_LABELS),
         _labels(p.coupling_effect, EFFECT_LABELS),
         p.modal_damping.tolist(),
-        lin.friction.tolist(),
-        lin.nominal_creepage.tolist(),
-        lin.slip_slope.tolist(),
-        lin.sliding_slope.tolist(),
-        lin.operating_point.creep_slope.tolist(),
+        p.friction.tolist(),
+        p.nominal_creepage.tolist(),
+        p.slip_slope.tolist(),
+        p.sliding_slope.tolist(),
+        p.local_slope.tolist(),
         p.within_creep_model.tolist(),
         _labels(p.amplitude_status, AMPLITUDE_STATUS_LABELS),
         _nullable(p.non_proportionality),

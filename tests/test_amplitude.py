@@ -6,18 +6,18 @@ import numpy as np
 import pytest
 
 from domain.amplitude import (
-    ModalCreep,
     critical_phase,
     energy_balance_ratio,
     sound_pressure_level,
     velocity_amplitude,
     velocity_amplitude_taylor,
 )
+from domain.elementwise import elementwise
 
 
 def test_critical_phase_solves_23_over_its_whole_range() -> None:
     R = -np.linspace(1e-12, np.pi - 1e-12, 200001)
-    x = critical_phase(R)
+    x = elementwise(critical_phase, R)
     assert np.all((x > 0) & (x <= np.pi / 2))
     # Residual against an independent extended-precision evaluation.
     xl = x.astype(np.longdouble)
@@ -26,7 +26,7 @@ def test_critical_phase_solves_23_over_its_whole_range() -> None:
 
 
 def test_critical_phase_outside_the_range() -> None:
-    assert np.all(np.isnan(critical_phase([0.0, 0.5, -np.pi, -4.0])))
+    assert np.all(np.isnan(elementwise(critical_phase, [0.0, 0.5, -np.pi, -4.0])))
 
 
 def _amplitudes(c_sys: np.ndarray, k_z12: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -36,9 +36,9 @@ def _amplitudes(c_sys: np.ndarray, k_z12: np.ndarray) -> tuple[np.ndarray, np.nd
     kz3a, V0 = 1000 / 0.007, 17.8
     sliding = kz2 * kz3a / V0
     c_s = c_sys * sliding - sliding
-    mode = ModalCreep(c_s, 1.0, kz1, kz2, kz3a, V0)
-    exact = velocity_amplitude(energy_balance_ratio(mode), V0, 0.009)
-    taylor = velocity_amplitude_taylor(mode, 0.009)
+    ratio = elementwise(energy_balance_ratio, c_s, 1.0, kz1, kz2, kz3a, V0)
+    exact = elementwise(velocity_amplitude, ratio, V0, 0.009)
+    taylor = elementwise(velocity_amplitude_taylor, c_s, 1.0, kz1, kz2, kz3a, V0, 0.009)
     return exact, taylor
 
 

@@ -626,8 +626,6 @@ async def test_a_batch_names_the_cases_without_a_prediction(client: httpx.AsyncC
 def test_a_non_finite_output_is_never_an_answer() -> None:
     # No case inside the bounds is known to produce one (50,000 random corner cases did
     # not); the guard stands for the case nobody found.
-    from dataclasses import replace
-
     import numpy as np
 
     from domain.batch import CaseBatch
@@ -638,7 +636,14 @@ def test_a_non_finite_output_is_never_an_answer() -> None:
 
     p = predict(CaseBatch.from_case(MEEHAN2020, contact_angle=[0.0, 0.16, 0.3]))
     require_computed(p, "cases.")
-    broken = replace(p, growth_rate=np.array([0.0, np.nan, 1.0]))
+    # A load the schema would refuse (NaN) stands for the case nobody found: the compiled
+    # loop flags its non-finite outputs.
+    broken = predict(
+        CaseBatch.from_case(
+            MEEHAN2020, contact_angle=[0.0, 0.16, 0.3], normal_load=[1e3, np.nan, 1e3]
+        )
+    )
+    assert np.isnan(broken.growth_rate[1]) or np.isnan(broken.friction[1])
     with pytest.raises(ProblemError) as caught:
         require_computed(broken, "cases.")
     assert caught.value.status == 422

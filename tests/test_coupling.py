@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 from conftest import random_cases, stiffness_case, table1
 from domain import coupling
 from domain.creep import de_beer_friction
-from domain.prediction import linearise
+from domain.elementwise import elementwise
+from domain.linearisation import linearise
 
 
 def test_uncoupled_at_zero_contact_angle() -> None:
@@ -73,13 +74,13 @@ def test_rail_mass_only_optimum() -> None:
     # Source: docs/MODEL.md §8: rail mass only (k_r = c_r = 0), m_r = k_H/ω_w², q ≈ ½ atan μ:
     # min c_s1- = -9.43e4 N·s/m (paper), -9.39e4 (reading).
     q = np.linspace(0.05, 0.3, 20001)
-    mu = de_beer_friction(0.016 / np.cos(q), 0.478, 2.733e5, 1000.0, 17.8)
-    _, f = coupling.coupling_factor(q, mu, -1.0)
+    mu = elementwise(de_beer_friction, 0.016 / np.cos(q), 0.478, 2.733e5, 1000.0, 17.8)
+    _, f = elementwise(coupling.coupling_factor, q, mu, -1.0)
     rail_mass = 1.12e9 * 74.5 / (3.57e9 + 1.12e9 * f)
-    modes = coupling.modal_coupling(
-        coupling.LinearStructure(74.5, 103.0, 3.57e9, rail_mass, 0.0, 0.0, 1.12e9, q, mu, -1.0)
+    modes = elementwise(
+        coupling.modal_coupling, 74.5, 103.0, 3.57e9, rail_mass, 0.0, 0.0, 1.12e9, q, mu, -1.0
     )
-    cs = modes.system_modal_damping[:, 0]
+    cs = modes.system_modal_damping_1[:, 0]
     i = int(np.argmin(cs))
     assert cs[i] == pytest.approx(-9.39e4, rel=2e-3)
     assert cs[i] == pytest.approx(-9.43e4, rel=6e-3)
@@ -87,7 +88,7 @@ def test_rail_mass_only_optimum() -> None:
 
 
 def _batch_matrices(lin):  # type: ignore[no-untyped-def]
-    return coupling.structural_matrices(lin.structure)
+    return lin.matrices()
 
 
 @pytest.mark.parametrize("seed", range(10))
@@ -193,14 +194,14 @@ def test_coupling_effect_criterion_26(q: float, mu: float, dw: float, rail_dampi
     # (26): amplifying exactly when d_w = -1 and 0 < tan q < μ, i.e. when c_1/k_F1 < c_w.
     _, f = coupling.coupling_factor(q, mu, dw)
     modes = coupling.modal_coupling(
-        coupling.LinearStructure(74.5, 103.0, 3.57e9, 56.5, rail_damping, 2.7e9, 1.12e9, q, mu, dw)
+        74.5, 103.0, 3.57e9, 56.5, rail_damping, 2.7e9, 1.12e9, q, mu, dw
     )
     effect = coupling.coupling_effect(f)
     if modes.discriminant < 0 or abs(f) < 1e-12:
         return
     by_angle = dw < 0 and 0 < np.tan(q) < mu
     assert (effect == coupling.CouplingEffect.AMPLIFYING) == by_angle
-    ratio = (modes.modal_damping[0] / modes.forcing_factor[0]).real
+    ratio = modes.modal_damping_1.real  # c_1 / k_F1, k_F1 = 1
     assert (ratio < 103.0) == by_angle
 
 
@@ -209,12 +210,12 @@ def test_optimum_angles_27() -> None:
     q = np.linspace(0, np.pi / 2, 200001)
     for mu in (0.2, 0.33078, 0.6):
         opt = coupling.optimum_mode_angles(mu, -1.0)
-        _, f = coupling.coupling_factor(q, mu, -1.0)
+        _, f = elementwise(coupling.coupling_factor, q, mu, -1.0)
         assert q[np.argmin(f)] == pytest.approx(opt.amplification_angle, abs=1e-4)
         assert f.min() == pytest.approx(opt.amplification_factor, abs=1e-9)
         assert q[np.argmax(f)] == pytest.approx(opt.decay_angle, abs=1e-4)
         inner = coupling.optimum_mode_angles(mu, 1.0)
-        _, f = coupling.coupling_factor(q, mu, 1.0)
+        _, f = elementwise(coupling.coupling_factor, q, mu, 1.0)
         assert np.isnan(inner.amplification_angle)
         assert q[np.argmax(f)] == pytest.approx(inner.decay_angle, abs=1e-4)
         assert f.max() == pytest.approx(inner.decay_factor, abs=1e-9)
@@ -232,38 +233,32 @@ def test_single_rail_parameter_models_are_limits_of_the_full_model() -> None:
         74.5, 103.0, 3.57e9, 56.5, 2.2e4, 2.7e9, 1.12e9, f
     )
     # (33) damping only: c_1/k_F1 = c_w + f c_r.
-    damping_only = coupling.modal_coupling(
-        coupling.LinearStructure(74.5, 103.0, 3.57e9, tiny, 2.2e4, 0.0, 1.12e9, q, mu, dw)
-    )
-    assert damping_only.modal_damping[0].real == pytest.approx(
-        single.damping_only_damping, rel=1e-6
-    )
+    damping_only = coupling.modal_coupling(74.5, 103.0, 3.57e9, tiny, 2.2e4, 0.0, 1.12e9, q, mu, dw)
+    assert damping_only.modal_damping_1.real == pytest.approx(single.damping_only_damping, rel=1e-6)
     # (32) stiffness only: pL p_1 = f/(1 + k_r/k_H)² and c_1/k_F1 = c_w.
-    stiff_only = coupling.modal_coupling(
-        coupling.LinearStructure(74.5, 103.0, 3.57e9, tiny, 0.0, 2.7e9, 1.12e9, q, mu, dw)
-    )
-    product = (stiff_only.left_eigenvector_components * stiff_only.eigenvector_components)[0]
+    stiff_only = coupling.modal_coupling(74.5, 103.0, 3.57e9, tiny, 0.0, 2.7e9, 1.12e9, q, mu, dw)
+    product = stiff_only.left_eigenvector_1 * stiff_only.eigenvector_1
     assert product.real == pytest.approx(single.stiffness_only_product, rel=1e-6)
-    assert stiff_only.modal_damping[0].real == pytest.approx(103.0)
+    assert stiff_only.modal_damping_1.real == pytest.approx(103.0)
     # (31) mass only, viscous branch: the general closed form with k_r = c_r = 0.
-    mass_only = coupling.modal_coupling(
-        coupling.LinearStructure(74.5, 103.0, 3.57e9, 56.5, 0.0, 0.0, 1.12e9, q, mu, dw)
-    )
+    mass_only = coupling.modal_coupling(74.5, 103.0, 3.57e9, 56.5, 0.0, 0.0, 1.12e9, q, mu, dw)
     assert single.mass_only_discriminant >= 0
-    product = (mass_only.left_eigenvector_components * mass_only.eigenvector_components)[0]
+    product = mass_only.left_eigenvector_1 * mass_only.eigenvector_1
     assert product.real == pytest.approx(single.mass_only_product, rel=1e-9)
-    assert (mass_only.modal_damping[0] / mass_only.forcing_factor[0]).real == pytest.approx(103.0)
+    assert mass_only.modal_damping_1.real == pytest.approx(103.0)  # c_1 / k_F1, k_F1 = 1
 
 
 def test_non_proportionality_36() -> None:
-    # f_np = c_r k21 m_w / (c_w k12 m_r), with K from structural_matrices.
+    # f_np = c_r k21 m_w / (c_w k12 m_r), with M, K of the linearisation and the structural
+    # damping (C_lin's wheel entry holds the creep damping besides c_w).
     lin = linearise(table1(contact_angle=0.16))
     M, C, K = _batch_matrices(lin)
-    expected = C[:, 1, 1] * K[:, 1, 0] * M[:, 0, 0] / (C[:, 0, 0] * K[:, 0, 1] * M[:, 1, 1])
     c = lin.case
-    got = coupling.non_proportionality(
-        c.wheel_mass, c.wheel_damping, c.rail_mass, c.rail_damping, c.mode_angle, lin.modes.s
-    )
+    expected = C[:, 1, 1] * K[:, 1, 0] * M[:, 0, 0] / (c.wheel_damping * K[:, 0, 1] * M[:, 1, 1])
+    got = elementwise(
+        coupling.non_proportionality,
+        c.wheel_mass, c.wheel_damping, c.rail_mass, c.rail_damping, c.mode_angle, lin.modes.s,
+    )  # fmt: skip
     np.testing.assert_allclose(got, expected, rtol=1e-12)
     assert coupling.non_proportionality(74.5, 103.0, 56.0, 2e4, 0.0, 0.3) == 0.0
 

@@ -12,6 +12,7 @@ from domain.creep import (
     de_beer_friction,
     nominal_creepage,
 )
+from domain.elementwise import elementwise
 
 TABLE1 = dict(
     static_friction=0.478, contact_parameter=2.733e5, normal_load=1000.0, rolling_speed=17.8
@@ -31,24 +32,28 @@ def test_bilinear_slopes_table1() -> None:
 
 def test_de_beer_is_odd_and_saturates() -> None:
     xi = np.linspace(1e-5, 0.2, 500)
-    mu = de_beer_friction(xi, **TABLE1)
-    np.testing.assert_allclose(de_beer_friction(-xi, **TABLE1), -mu, rtol=0, atol=0)
+    args = tuple(TABLE1.values())
+    mu = elementwise(de_beer_friction, xi, *args)
+    np.testing.assert_allclose(elementwise(de_beer_friction, -xi, *args), -mu, rtol=0, atol=0)
     assert de_beer_friction(0.0, **TABLE1) == 0.0
     # g(u) reaches 1 at u = 3 continuously: u - u²/3 + u³/27 = 1 there.
     xi3 = 3 * 1000.0 / 2.733e5
-    below, above = de_beer_friction([xi3 * (1 - 1e-9), xi3 * (1 + 1e-9)], **TABLE1)
+    below, above = elementwise(de_beer_friction, [xi3 * (1 - 1e-9), xi3 * (1 + 1e-9)], *args)
     assert below == pytest.approx(above, rel=1e-7)
     # Falling friction beyond the peak: the negative slope that drives squeal.
-    assert np.all(np.diff(de_beer_friction(np.linspace(0.02, 0.1, 50), **TABLE1)) < 0)
+    assert np.all(np.diff(elementwise(de_beer_friction, np.linspace(0.02, 0.1, 50), *args)) < 0)
 
 
 def test_bilinear_curve_meets_de_beer_at_both_tuning_points() -> None:
     # (35) makes the bilinear curve pass through μ(ξ_c) and μ(2ξ_o − ξ_c).
+    args = tuple(TABLE1.values())
     xo = np.array([0.009, 0.016, 0.03])
-    creep = bilinear_slopes(xo, 0.007, **TABLE1)
+    kz1, kz2 = elementwise(bilinear_slopes, xo, 0.007, *args)
     for point in (np.full(3, 0.007), 2 * xo - 0.007):
         np.testing.assert_allclose(
-            bilinear_friction(point, creep), de_beer_friction(point, **TABLE1), rtol=1e-12
+            elementwise(bilinear_friction, point, kz1, kz2, 0.007),
+            elementwise(de_beer_friction, point, *args),
+            rtol=1e-12,
         )
 
 
@@ -66,7 +71,6 @@ def test_analytical_contact_parameter_normalises_the_bilinear_slope() -> None:
     kz3a = analytical_contact_parameter(1000.0, 0.007)
     step = 1e-7
     for xi, k_z in ((0.003, creep.slip_slope), (0.012, creep.sliding_slope)):
-        slope = (bilinear_friction(xi + step, creep) - bilinear_friction(xi - step, creep)) / (
-            2 * step
-        )
+        ahead = bilinear_friction(xi + step, *creep, 0.007)
+        slope = (ahead - bilinear_friction(xi - step, *creep, 0.007)) / (2 * step)
         assert 1000.0 * slope == pytest.approx(k_z * kz3a, rel=1e-6)

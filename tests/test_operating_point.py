@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 from conftest import random_cases, table1
-from domain.creep import bilinear_friction, bilinear_slopes, de_beer_friction, de_beer_slope
-from domain.prediction import ScopeWarning, linearise, predict
+from domain.creep import bilinear_friction, de_beer_friction, de_beer_slope
+from domain.elementwise import elementwise
+from domain.linearisation import linearise
+from domain.prediction import ScopeWarning, predict
 
 
 def _state_eigenvalues(M: np.ndarray, C: np.ndarray, K: np.ndarray) -> np.ndarray:
@@ -65,8 +67,9 @@ def test_de_beer_slope_is_the_derivative_of_the_curve() -> None:
     xi = np.concatenate([np.linspace(1e-4, 0.05, 400), -np.linspace(1e-4, 0.05, 50)])
     args = (0.478, 2.733e5, 1000.0, 17.8)
     h = 1e-7
-    numeric = (de_beer_friction(xi + h, *args) - de_beer_friction(xi - h, *args)) / (2 * h)
-    np.testing.assert_allclose(de_beer_slope(xi, *args), numeric, rtol=1e-6, atol=1e-6)
+    ahead, behind = (elementwise(de_beer_friction, xi + d, *args) for d in (h, -h))
+    numeric = (ahead - behind) / (2 * h)
+    np.testing.assert_allclose(elementwise(de_beer_slope, xi, *args), numeric, rtol=1e-6, atol=1e-6)
     # At rest the slope is μ_s k_z3 / N: the curve's initial slope.
     assert float(de_beer_slope(0.0, *args)) == pytest.approx(0.478 * 2.733e5 / 1000.0)
 
@@ -75,9 +78,7 @@ def test_given_bilinear_slopes_make_the_bilinear_curve_the_cases() -> None:
     case = table1(contact_angle=0.2, slip_slope=0.35, sliding_slope=-0.05)
     op = linearise(case).operating_point
     xi_o = 0.016 / np.cos(0.2)
-    curve = bilinear_slopes(xi_o, 0.007, 0.478, 2.733e5, 1000.0, 17.8)
-    given = replace(curve, slip_slope=np.array(0.35), sliding_slope=np.array(-0.05))
-    assert float(op.friction[0]) == pytest.approx(float(bilinear_friction(xi_o, given)))
+    assert float(op.friction[0]) == pytest.approx(bilinear_friction(xi_o, 0.35, -0.05, 0.007))
     assert float(op.creep_slope[0]) == pytest.approx(-0.05 / 0.007)
     # Without them, the de Beer curve.
     plain = linearise(table1(contact_angle=0.2)).operating_point

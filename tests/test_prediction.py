@@ -13,7 +13,6 @@ from domain.prediction import (
     AmplitudeStatus,
     CaseBatch,
     ScopeWarning,
-    _predict,
     predict,
     scope_warning_texts,
 )
@@ -48,7 +47,7 @@ def test_largest_spl_slightly_below_half_atan_mu() -> None:
     theta = np.linspace(0.0, 0.35, 3501)
     p = predict(table1(contact_angle=theta))
     best = theta[np.nanargmax(p.spl)]
-    half = 0.5 * np.arctan(p.linearisation.friction[np.nanargmax(p.spl)])
+    half = 0.5 * np.arctan(p.friction[np.nanargmax(p.spl)])
     assert 0.7 * half < best < half
 
 
@@ -85,7 +84,7 @@ def test_slip_region() -> None:
 
 def test_explicit_slopes_override_tuning() -> None:
     p = predict(table1(slip_slope=0.4, sliding_slope=-0.05))
-    assert p.linearisation.slip_slope[0] == 0.4 and p.linearisation.sliding_slope[0] == -0.05
+    assert p.slip_slope[0] == 0.4 and p.sliding_slope[0] == -0.05
 
 
 def _field_arrays(obj: object) -> dict[str, np.ndarray]:
@@ -112,7 +111,10 @@ def test_vectorised_equals_per_case_loop() -> None:
 
 def test_threaded_chunks_equal_one_thread() -> None:
     batch = random_cases(np.random.default_rng(8), 50_000)
-    threaded, single = _field_arrays(predict(batch, workers=2)), _field_arrays(_predict(batch))
+    threaded, single = (
+        _field_arrays(predict(batch, workers=2)),
+        _field_arrays(predict(batch, workers=1)),
+    )
     for name in single:
         np.testing.assert_array_equal(threaded[name], single[name], err_msg=name)
 

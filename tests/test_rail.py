@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from domain.elementwise import elementwise
 from domain.rail import rail_at_contact_angle
 
 
@@ -22,5 +23,6 @@ def test_limits() -> None:
     assert rail_at_contact_angle(2.0, 5.0, np.pi / 2) == pytest.approx(5.0)
     theta = np.linspace(0, np.pi / 2, 7)
     np.testing.assert_allclose(
-        rail_at_contact_angle(2.0, 5.0, theta), 2 * np.cos(theta) ** 2 + 5 * np.sin(theta) ** 2
+        elementwise(rail_at_contact_angle, 2.0, 5.0, theta),
+        2 * np.cos(theta) ** 2 + 5 * np.sin(theta) ** 2,
     )

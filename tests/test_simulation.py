@@ -10,10 +10,11 @@ import pytest
 
 from conftest import stiffness_case, table1
 from domain.batch import CaseBatch
-from domain.coupling import structural_matrices
 from domain.creep import de_beer_friction, nominal_creepage
+from domain.elementwise import elementwise
 from domain.equations_of_motion import Param, friction, rhs
-from domain.prediction import linearise, predict
+from domain.linearisation import linearise
+from domain.prediction import predict
 from domain.simulation import (
     CHANNELS,
     kernel_parameters,
@@ -64,19 +65,17 @@ def test_equations_linearise_to_the_structure_of_14(case: CaseBatch) -> None:
     # the creep slope N μ'(ξ_o)/V_0 on the wheel damping (docs/MODEL.md §4a): an identity
     # between the compiled equations and the closed-form matrices of domain.coupling.
     p = kernel_parameters(case)[0]
-    xi_o = float(nominal_creepage(case.angle_of_attack, case.contact_angle)[0])
+    xi_o = nominal_creepage(float(case.angle_of_attack[0]), float(case.contact_angle[0]))
     de_beer = (0.478, 2.733e5, 1000.0, 17.8)
-    mu = float(de_beer_friction(xi_o, *de_beer))
+    mu = de_beer_friction(xi_o, *de_beer)
     step = 1e-7 * xi_o
-    slope = float(
-        (de_beer_friction(xi_o + step, *de_beer) - de_beer_friction(xi_o - step, *de_beer))
-        / (2 * step)
+    slope = (de_beer_friction(xi_o + step, *de_beer) - de_beer_friction(xi_o - step, *de_beer)) / (
+        2 * step
     )
-    structure = linearise(case).structure  # with μ(ξ_o) of (5)
-    assert float(structure.friction[0]) == mu  # type: ignore[index]
-    M, C, K = (x[0] for x in structural_matrices(structure))
-    C = C.copy()
-    C[0, 0] += 1000.0 * slope / 17.8
+    lin = linearise(case)  # K with μ(ξ_o) of (5)
+    assert float(lin.friction[0]) == mu
+    M, _, K = (x[0] for x in lin.matrices())
+    C = np.diag([float(case.wheel_damping[0]) + 1000.0 * slope / 17.8, lin.rail_damping[0]])
     _assert_jacobian_is(np.zeros(4), p, M, C, K)
 
 
@@ -215,7 +214,10 @@ def test_kernel_friction_is_the_de_beer_curve() -> None:
     xi = np.concatenate([-np.geomspace(1e-6, 0.5, 300), [0.0], np.geomspace(1e-6, 0.5, 300)])
     ours = np.array([friction(x, p) for x in xi])
     np.testing.assert_allclose(
-        ours, de_beer_friction(xi, 0.478, 2.733e5, 1000.0, 17.8), rtol=1e-13, atol=1e-16
+        ours,
+        elementwise(de_beer_friction, xi, 0.478, 2.733e5, 1000.0, 17.8),
+        rtol=1e-13,
+        atol=1e-16,
     )
 
 
@@ -247,7 +249,7 @@ def test_history_channels_and_sampling() -> None:
     # The friction channel is (4) of the recorded state.
     p = kernel_parameters(case)[0]
     xi = run.channel("creepage")
-    expected = -de_beer_friction(xi, 0.478, 2.733e5, 1000.0, 17.8) * (
+    expected = -elementwise(de_beer_friction, xi, 0.478, 2.733e5, 1000.0, 17.8) * (
         1000.0 + run.channel("normal_force")
     )
     np.testing.assert_allclose(run.channel("friction_force"), expected, rtol=1e-12)

@@ -36,8 +36,8 @@ def die_with_parent() -> None:
 
 def load_kernels(engine: bool = True) -> float:
     """Load (or, the first time, compile and cache on disk) the compiled kernels: the
-    operating point's and, with ``engine``, the engine's for one run and for a batch; the
-    seconds it took.
+    analytical model's (/predict and /stability, one thread) and, with ``engine``, the
+    engine's for one run and for a batch; the seconds it took.
 
     The batch kernel starts numba's thread pool, which a forked child cannot use: a process
     that forks workers afterwards loads the operating point's kernel alone.
@@ -46,9 +46,11 @@ def load_kernels(engine: bool = True) -> float:
     from domain.parameters import MEEHAN2020
     from domain.prediction import predict
     from domain.simulation import simulate, simulate_batch
+    from domain.stability import stability_analysis
 
     started = time.perf_counter()
     predict(CaseBatch.from_case(MEEHAN2020))
+    stability_analysis(CaseBatch.from_case(MEEHAN2020))
     if engine:
         simulate(CaseBatch.from_case(MEEHAN2020), duration=1e-3)
         simulate_batch(CaseBatch.from_case(MEEHAN2020, contact_angle=[0.0, 0.1]), duration=1e-3)
