@@ -14,8 +14,11 @@ COPY domain ./domain
 COPY service ./service
 COPY tools ./tools
 # The kernels compiled into the image: a container is ready in seconds, not after a compile.
-RUN pip install --no-cache-dir . && squeal warmup && chmod -R a+rX /opt/numba-cache \
-    && useradd --create-home squeal && mkdir -p /data && chown squeal /data
+# The cache belongs to the service's user: numba uses a cache directory only where it can
+# write, and would otherwise compile afresh into the user's home at every start.
+RUN pip install --no-cache-dir . && squeal warmup \
+    && useradd --create-home squeal && mkdir -p /data && chown squeal /data \
+    && chown -R squeal /opt/numba-cache
 USER squeal
 VOLUME ["/data"]
 EXPOSE 8000

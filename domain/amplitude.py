@@ -72,10 +72,7 @@ def energy_balance_ratio(
     """
     kF, kz3 = forcing_factor, contact_parameter
     numerator = 2.0 * math.pi * (rolling_speed * system_modal_damping + kF * sliding_slope * kz3)
-    denominator = kF * kz3 * (slip_slope - sliding_slope)
-    if denominator == 0:
-        return math.nan if numerator == 0 else math.copysign(math.inf, numerator)
-    return numerator / denominator
+    return numerator / (kF * kz3 * (slip_slope - sliding_slope))
 
 
 @equation

@@ -22,9 +22,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from domain import columns
+from domain import columns, creep
 from domain.arrays import Array
-from domain.elementwise import elementwise
+from domain.compiled import kernel
 from domain.rail import rail_at_contact_angle
 
 
@@ -219,32 +219,44 @@ class CaseBatch:
         compiled batch loops take (views: the arrays are contiguous)."""
         return tuple(getattr(self, name).ravel() for name in _FIELD_NAMES)
 
+    def _at_contact_angle(self, vertical: Array, lateral: Array) -> Array:
+        out = np.empty(self.shape)
+        _rotate_rows(vertical.ravel(), lateral.ravel(), self.contact_angle.ravel(), out.ravel())
+        return out
+
     @property
     def rail_mass(self) -> Array:
         """m_r at the contact angle (A.1) [kg]."""
-        result: Array = elementwise(
-            rail_at_contact_angle, self.rail_vertical_mass, self.rail_lateral_mass,
-            self.contact_angle,
-        )  # fmt: skip
-        return result
+        return self._at_contact_angle(self.rail_vertical_mass, self.rail_lateral_mass)
 
     @property
     def rail_damping(self) -> Array:
         """c_r at the contact angle (A.1) [N·s/m]."""
-        result: Array = elementwise(
-            rail_at_contact_angle, self.rail_vertical_damping, self.rail_lateral_damping,
-            self.contact_angle,
-        )  # fmt: skip
-        return result
+        return self._at_contact_angle(self.rail_vertical_damping, self.rail_lateral_damping)
 
     @property
     def rail_stiffness(self) -> Array:
         """k_r at the contact angle (A.1) [N/m]."""
-        result: Array = elementwise(
-            rail_at_contact_angle, self.rail_vertical_stiffness, self.rail_lateral_stiffness,
-            self.contact_angle,
-        )  # fmt: skip
-        return result
+        return self._at_contact_angle(self.rail_vertical_stiffness, self.rail_lateral_stiffness)
+
+    @property
+    def nominal_creepage(self) -> Array:
+        """ξ_o (7) of every case [-]."""
+        out = np.empty(self.shape)
+        _creepage_rows(self.angle_of_attack.ravel(), self.contact_angle.ravel(), out.ravel())
+        return out
+
+
+@kernel
+def _rotate_rows(vertical: Array, lateral: Array, contact_angle: Array, out: Array) -> None:
+    for i in range(out.size):
+        out[i] = rail_at_contact_angle(vertical[i], lateral[i], contact_angle[i])
+
+
+@kernel
+def _creepage_rows(angle_of_attack: Array, contact_angle: Array, out: Array) -> None:
+    for i in range(out.size):
+        out[i] = creep.nominal_creepage(angle_of_attack[i], contact_angle[i])
 
 
 _FIELD_NAMES = tuple(f.name for f in fields(CaseBatch))

@@ -10,6 +10,7 @@ that the batch's finiteness checks refuse, instead of stopping the batch.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
@@ -43,3 +44,10 @@ def parallel_kernel(function: F) -> F:
 
 #: The most threads a parallel kernel can use (numba's pool size, the cores by default).
 MAX_THREADS: int = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
+
+#: Held while a parallel kernel runs. numba's workqueue threading layer, which a machine
+#: without OpenMP or TBB gets, aborts the process when two threads enter parallel kernels at
+#: once; one at a time is safe on every layer. A caller that finds it held runs its loop in
+#: its own thread instead (:func:`domain.prediction.predict`) or waits for it
+#: (:func:`domain.simulation.simulate_batch`).
+PARALLEL_LOCK = threading.Lock()

@@ -317,7 +317,7 @@ def modal_coupling(
         pL2 * p2,
         system_modal_damping(m1, c1, lam1, D),
         system_modal_damping(m2, c2, lam2, D),
-        D >= 0 and min(lam1.real, lam2.real) <= 0,
+        D >= 0 and (lam1.real <= 0 or lam2.real <= 0),
     )
 
 
@@ -447,7 +447,7 @@ def non_proportionality(
                = \frac{c_r m_w \sin q}{c_w m_r s}   \quad (36)
 
     with k_12 = −k_H s and k_21 = −k_H sin q. It is 0 when q = 0 and infinite when s = 0
-    (one-way coupling) or c_w = 0. |f_np| ≤ 500 kept the analytical errors within 3 dB in
+    (one-way coupling) or c_w = 0 (+inf). |f_np| ≤ 500 kept the analytical errors within 3 dB in
     the paper.
 
     Examples
@@ -561,12 +561,18 @@ def max_stiffness_coupling_damping(
     ----------
     .. [1] Meehan (2020), eq. (30).
     """
+    # Python's min would drop a NaN frequency (ω_w² < 0): no bound then.
+    lower = (
+        math.nan
+        if math.isnan(wheel_frequency + rail_frequency)
+        else min(wheel_frequency, rail_frequency)
+    )
     return (
         2.0
         * contact_stiffness
         * math.sqrt(wheel_mass / (2.0 * rail_mass))
         * math.sqrt(math.sqrt(1.0 + friction * friction) - 1.0)
-        / min(wheel_frequency, rail_frequency)
+        / lower
     )
 
 

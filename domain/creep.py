@@ -56,17 +56,41 @@ def nominal_creepage(angle_of_attack: float, contact_angle: float) -> float:
 
 
 @equation
-def _exponentials(slip_velocity: float) -> tuple[float, float]:
-    """exp(−0.138/v) and exp(−6.9/v) of the speed factor h(v) of (5); 0 and 0 at v = 0."""
-    if slip_velocity <= 0.0:
-        return 0.0, 0.0
-    e1 = math.exp(-DE_BEER_VELOCITY_1 / slip_velocity)
+def _creepage_factor(normalised_creepage: float) -> tuple[float, float]:
+    """g(u) of (5) and its derivative g′(u): u − u²/3 + u³/27 and 1 − 2u/3 + u²/9 up to
+    u = 3, 1 and 0 beyond."""
+    u = normalised_creepage
+    if u <= 3.0:
+        return u * (1.0 - u * (1.0 / 3.0 - u * (1.0 / 27.0))), 1.0 - u * (
+            2.0 / 3.0 - u * (1.0 / 9.0)
+        )
+    return 1.0, 0.0
+
+
+@equation
+def _speed_factor(slip_velocity: float) -> tuple[float, float]:
+    """h(v) of (5) and its derivative h′(v) [s/m]; h → 1 and h′ → 0 as v → 0.
+
+    exp(−6.9/v) = exp(−0.138/v)^50: one exponential and six products instead of two. h′(v) =
+    −Σ ½ a_k x_k² e^(−x_k) / a_k with x_k = a_k / v: as v → 0 the exponentials win
+    (x² e^(−x) → 0), where x² alone would overflow.
+    """
+    v = slip_velocity
+    if v <= 0.0:
+        return 1.0, 0.0
+    e1 = math.exp(-DE_BEER_VELOCITY_1 / v)
     e2 = e1 * e1
     e4 = e2 * e2
     e8 = e4 * e4
     e16 = e8 * e8
     e32 = e16 * e16
-    return e1, e32 * e16 * e2  # e1**50
+    e50 = e32 * e16 * e2
+    dh = 0.0
+    for velocity, e in ((DE_BEER_VELOCITY_1, e1), (DE_BEER_VELOCITY_2, e50)):
+        x = velocity / v
+        if x < _NEGLIGIBLE_EXPONENT:
+            dh -= 0.5 * x * x * e / velocity
+    return 1.0 - 0.5 * e1 - 0.5 * e50, dh
 
 
 @equation
@@ -98,10 +122,9 @@ def de_beer_adhesion(
     >>> print(f"{de_beer_adhesion(0.016 * 273.3, 0.016 * 17.8, 0.478):.4f}")  # Table 1
     0.3308
     """
-    u = normalised_creepage
-    g = u * (1.0 - u * (1.0 / 3.0 - u * (1.0 / 27.0))) if u <= 3.0 else 1.0
-    e1, e2 = _exponentials(slip_velocity)
-    return static_friction * g * (1.0 - 0.5 * e1 - 0.5 * e2)
+    g, _ = _creepage_factor(normalised_creepage)
+    h, _ = _speed_factor(slip_velocity)
+    return static_friction * g * h
 
 
 @equation
@@ -209,23 +232,8 @@ def de_beer_slope(
     """
     a = abs(creepage)
     per_creepage = contact_parameter / normal_load
-    u = a * per_creepage
-    if u <= 3.0:
-        g = u * (1.0 - u * (1.0 / 3.0 - u * (1.0 / 27.0)))
-        dg = 1.0 - u * (2.0 / 3.0 - u * (1.0 / 9.0))
-    else:
-        g, dg = 1.0, 0.0
-    v = a * rolling_speed
-    e1, e2 = _exponentials(v)
-    h = 1.0 - 0.5 * e1 - 0.5 * e2
-    # h′(v) = −Σ ½ a_k x_k² e^(−x_k) / a_k with x_k = a_k / v: as v → 0 the exponentials win
-    # (x² e^(−x) → 0), where x² alone would overflow.
-    dh = 0.0
-    if v > 0.0:
-        for velocity, e in ((DE_BEER_VELOCITY_1, e1), (DE_BEER_VELOCITY_2, e2)):
-            x = velocity / v
-            if x < _NEGLIGIBLE_EXPONENT:
-                dh -= 0.5 * x * x * e / velocity
+    g, dg = _creepage_factor(a * per_creepage)
+    h, dh = _speed_factor(a * rolling_speed)
     return static_friction * (dg * per_creepage * h + g * dh * rolling_speed)
 
 

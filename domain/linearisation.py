@@ -24,16 +24,18 @@ from domain.compiled import equation, kernel
 from domain.coupling import ClosedFormModes, ModalCoupling, modal_coupling
 from domain.creep import (
     analytical_contact_parameter,
+    bilinear_friction,
+    bilinear_slope,
     bilinear_slopes,
     de_beer_friction,
+    de_beer_slope,
     nominal_creepage,
 )
 from domain.operating_point import (
     Exponents,
     OperatingPoint,
     SteadySliding,
-    perturbed_exponent,
-    quartic_exponents,
+    exponents_of_modes,
     steady_sliding,
 )
 from domain.rail import rail_at_contact_angle
@@ -103,9 +105,18 @@ def linearise_case(
     mu_s, kz3, N, V0 = static_friction, contact_parameter, normal_load, rolling_speed
     xi_o = nominal_creepage(angle_of_attack, contact_angle)
     mu = de_beer_friction(xi_o, mu_s, kz3, N, V0)
-    tuned = bilinear_slopes(xi_o, critical_creep, mu_s, kz3, N, V0)
-    kz1 = tuned.slip_slope if math.isnan(slip_slope) else slip_slope
-    kz2 = tuned.sliding_slope if math.isnan(sliding_slope) else sliding_slope
+    kz1, kz2 = slip_slope, sliding_slope
+    if math.isnan(kz1) or math.isnan(kz2):
+        tuned = bilinear_slopes(xi_o, critical_creep, mu_s, kz3, N, V0)
+        kz1 = tuned.slip_slope if math.isnan(kz1) else kz1
+        kz2 = tuned.sliding_slope if math.isnan(kz2) else kz2
+        # The case's creep curve is de Beer's: the operating point takes its local slope.
+        mu_case = mu
+        slope_case = de_beer_slope(xi_o, mu_s, kz3, N, V0)
+    else:
+        # Both slopes given: the bilinear curve (15) is the case's creep curve.
+        mu_case = bilinear_friction(xi_o, kz1, kz2, critical_creep)
+        slope_case = bilinear_slope(xi_o, kz1, kz2, critical_creep)
     kz = kz2 if xi_o > critical_creep else kz1
     kz3a = analytical_contact_parameter(normal_load, critical_creep)
     modes = modal_coupling(
@@ -127,12 +138,8 @@ def linearise_case(
         modes.system_modal_damping_2[0], modes.forcing_factor_2.real, kz, kz3a, rolling_speed
     )
     steady = steady_sliding(
-        xi_o,
-        slip_slope,
-        sliding_slope,
-        critical_creep,
-        mu_s,
-        kz3,
+        mu_case,
+        slope_case,
         N,
         V0,
         wheel_mass,
@@ -211,7 +218,6 @@ def closed_form_exponents(
     The paper: "the exponent in (19) is equivalent to the real part of the roots in a complex
     eigenvalue analysis". Solved as the operating point's (:func:`quartic_exponents`).
     """
-    m = lin.modes
     k11, k12, k21, k22 = coupling.stiffness_matrix(
         wheel_stiffness,
         lin.rail_stiffness,
@@ -223,8 +229,7 @@ def closed_form_exponents(
     c11 = coupling.effective_damping(
         wheel_damping, 1.0, lin.creep_slope, lin.contact_parameter, rolling_speed
     )
-    added = c11 - wheel_damping
-    return quartic_exponents(
+    return exponents_of_modes(
         wheel_mass,
         c11,
         k11,
@@ -232,10 +237,9 @@ def closed_form_exponents(
         lin.rail_damping,
         k22,
         k12 * k21,
-        perturbed_exponent(m.eigenvalue_1, m.modal_damping_1, 1.0 + 0j, m.modal_mass_1, added),
-        perturbed_exponent(m.eigenvalue_2, m.modal_damping_2, m.forcing_factor_2,
-                           m.modal_mass_2, added),
-    )  # fmt: skip
+        lin.modes,
+        c11 - wheel_damping,
+    )
 
 
 class _Real(IntEnum):
@@ -265,26 +269,24 @@ class _Real(IntEnum):
     EFFECTIVE_DAMPING_2 = 21
     GROWTH_1 = 22
     GROWTH_2 = 23
-    GROWTH_1_MINUS = 24
-    GROWTH_1_PLUS = 25
-    GROWTH_2_MINUS = 26
-    GROWTH_2_PLUS = 27
-    OP_FRICTION = 28
-    OP_CREEP_SLOPE = 29
-    OP_WHEEL_DISPLACEMENT = 30
-    OP_RAIL_DISPLACEMENT = 31
-    OP_NORMAL_FORCE = 32
-    OP_WHEEL_DAMPING = 33
-    OP_K11 = 34
-    OP_K12 = 35
-    OP_K21 = 36
-    OP_K22 = 37
-    OP_NON_OSCILLATORY = 38
-    K11 = 39
-    K12 = 40
-    K21 = 41
-    K22 = 42
-    LINEAR_WHEEL_DAMPING = 43
+    GROWTH_1_PLUS = 24
+    GROWTH_2_PLUS = 25
+    OP_FRICTION = 26
+    OP_CREEP_SLOPE = 27
+    OP_WHEEL_DISPLACEMENT = 28
+    OP_RAIL_DISPLACEMENT = 29
+    OP_NORMAL_FORCE = 30
+    OP_WHEEL_DAMPING = 31
+    OP_K11 = 32
+    OP_K12 = 33
+    OP_K21 = 34
+    OP_K22 = 35
+    OP_NON_OSCILLATORY = 36
+    K11 = 37
+    K12 = 38
+    K21 = 39
+    K22 = 40
+    LINEAR_WHEEL_DAMPING = 41
 
 
 class _Complex(IntEnum):
@@ -334,12 +336,9 @@ def _linearise_rows(c: Columns, out: NDArray[np.float64], z: NDArray[np.complex1
         out[R.PAIR_2_MINUS, i], out[R.PAIR_2_PLUS, i] = m.system_modal_damping_2
         out[R.EFFECTIVE_DAMPING_1, i], out[R.EFFECTIVE_DAMPING_2, i] = lin.effective_damping
         out[R.GROWTH_1, i], out[R.GROWTH_2, i] = lin.growth_rates
-        # σ_i with either member of (21)'s pair: the growing and decaying coupled roots.
+        # σ_i with c_si+ of (21)'s pair (σ_i itself is c_si−'s): the decaying coupled root.
         for row, c_s, k_F, mass in (
-            (R.GROWTH_1_MINUS, m.system_modal_damping_1[0], 1.0, m.modal_mass_1.real),
             (R.GROWTH_1_PLUS, m.system_modal_damping_1[1], 1.0, m.modal_mass_1.real),
-            (R.GROWTH_2_MINUS, m.system_modal_damping_2[0], m.forcing_factor_2.real,
-             m.modal_mass_2.real),
             (R.GROWTH_2_PLUS, m.system_modal_damping_2[1], m.forcing_factor_2.real,
              m.modal_mass_2.real),
         ):  # fmt: skip
@@ -408,16 +407,12 @@ class Linearisation:
     modes: ModalCoupling
     effective_damping: Array  # (..., 2) [N·s/m], with c_si (c_si− under stiffness coupling)
     growth_rates: Array  # (..., 2) [1/s], σ_i of (19) with c_si
-    pair_growth_rates: Array  # (..., 2, 2) [1/s], σ_i with (c_si−, c_si+)
+    pair_growth_rates: Array  # (..., 2, 2) [1/s], σ_i with (c_si−, c_si+) of (21): under
+    # stiffness coupling the growing and the decaying member of the coupled pair
     stiffness_entries: Array  # (..., 4) [N/m], K of (14) with μ(ξ_o)
     linear_wheel_damping: Array  # [N·s/m], c_w + k_z k_z3a / V_0
-    exact_modes: ExactModes
+    exact_modes: ExactModes  # the exact exponents of this linearisation, the check of (19)
     operating_point: OperatingPoint  # the exact linearisation at the steady state (§4a)
-
-    def growth_rate_pairs(self) -> Array:
-        """σ_i with (c_si−, c_si+) of (21), shape (..., 2, 2) [1/s]: under stiffness coupling
-        the growing and the decaying member of the coupled pair."""
-        return self.pair_growth_rates
 
     def matrices(self) -> tuple[Array, Array, Array]:
         """M, C_lin, K of the closed form's linearisation, C_lin with the creep slope on the
@@ -431,11 +426,6 @@ class Linearisation:
             diagonal(self.linear_wheel_damping, self.rail_damping),
             k.reshape(*k.shape[:-1], 2, 2),
         )
-
-    def exact(self) -> ExactModes:
-        """Exact complex eigenvalues of the closed form's linearisation (the cross-check of
-        (19))."""
-        return self.exact_modes
 
 
 def linearise(case: CaseBatch) -> Linearisation:
@@ -521,7 +511,7 @@ def linearise(case: CaseBatch) -> Linearisation:
         effective_damping=pair(R.EFFECTIVE_DAMPING_1, R.EFFECTIVE_DAMPING_2),
         growth_rates=pair(R.GROWTH_1, R.GROWTH_2),
         pair_growth_rates=np.stack(
-            [pair(R.GROWTH_1_MINUS, R.GROWTH_1_PLUS), pair(R.GROWTH_2_MINUS, R.GROWTH_2_PLUS)],
+            [pair(R.GROWTH_1, R.GROWTH_1_PLUS), pair(R.GROWTH_2, R.GROWTH_2_PLUS)],
             axis=-2,
         ),
         stiffness_entries=pair(R.K11, R.K12, R.K21, R.K22),

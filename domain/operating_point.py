@@ -23,7 +23,6 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from domain import creep
 from domain.arrays import Array, ComplexArray
 from domain.compiled import equation, kernel
 from domain.coupling import ClosedFormModes, stiffness_matrix
@@ -96,6 +95,11 @@ def _state_matrix_exponents(
             nan = complex(math.nan, math.nan)
             return Exponents(nan, nan, False)
     roots = np.linalg.eigvals(A)
+    # The complex solver returns a real root with an imaginary part of rounding size: it is
+    # real (a divergent or overdamped mode), of the upper half-plane.
+    for k in range(4):
+        if abs(roots[k].imag) <= 1e-9 * abs(roots[k]):
+            roots[k] = complex(roots[k].real, 0.0)
     taken = np.zeros(4, dtype=np.bool_)
     chosen = np.empty(2, dtype=np.complex128)
     for j, start in enumerate((start_1, start_2)):
@@ -202,6 +206,36 @@ def quartic_exponents(
     )
 
 
+@equation
+def exponents_of_modes(
+    wheel_mass: float,
+    wheel_damping: float,
+    k11: float,
+    rail_mass: float,
+    rail_damping: float,
+    k22: float,
+    k12k21: float,
+    modes: ClosedFormModes,
+    added_damping: float,
+) -> Exponents:
+    """:func:`quartic_exponents` started from the closed-form modes perturbed by the damping
+    added to the wheel, C_11 − c_w (:func:`perturbed_exponent`): numbered as those modes."""
+    m = modes
+    return quartic_exponents(
+        wheel_mass,
+        wheel_damping,
+        k11,
+        rail_mass,
+        rail_damping,
+        k22,
+        k12k21,
+        perturbed_exponent(m.eigenvalue_1, m.modal_damping_1, 1.0 + 0j, m.modal_mass_1,
+                           added_damping),
+        perturbed_exponent(m.eigenvalue_2, m.modal_damping_2, m.forcing_factor_2,
+                           m.modal_mass_2, added_damping),
+    )  # fmt: skip
+
+
 class SteadySliding(NamedTuple):
     """The linearised squeal system of one case at its steady sliding state."""
 
@@ -217,12 +251,8 @@ class SteadySliding(NamedTuple):
 
 @equation
 def steady_sliding(
-    nominal_creepage: float,
-    slip_slope: float,
-    sliding_slope: float,
-    critical_creep: float,
-    static_friction: float,
-    contact_parameter: float,
+    friction: float,
+    creep_slope: float,
     normal_load: float,
     rolling_speed: float,
     wheel_mass: float,
@@ -240,13 +270,12 @@ def steady_sliding(
 
     Parameters
     ----------
-    nominal_creepage : float
-        ξ_o [-].
-    slip_slope, sliding_slope : float
-        k_z1, k_z2 as the case gives them: the bilinear curve (15) is the case's creep curve
-        where both are numbers; else (NaN) the de Beer curve (5).
-    critical_creep, static_friction, contact_parameter, normal_load, rolling_speed : float
-        ξ_c [-], μ_s [-], k_z3 [N], N [N], V_0 [m/s].
+    friction, creep_slope : float
+        μ(ξ_o) and dμ/dξ there of the case's creep curve [-]: the bilinear curve (15) where the
+        case gives both slopes, else the de Beer curve (5)
+        (:func:`domain.linearisation.linearise_case`).
+    normal_load, rolling_speed : float
+        N [N], V_0 [m/s].
     wheel_mass, wheel_damping, wheel_stiffness : float
         m_w [kg], c_w [N·s/m], k_w [N/m].
     rail_mass, rail_damping, rail_stiffness : float
@@ -273,8 +302,7 @@ def steady_sliding(
                              -k_H \sin q & k_r + k_H \end{bmatrix}
 
     K is (14)'s with μ of the case's curve (:func:`domain.coupling.stiffness_matrix`). The
-    exponents are :func:`quartic_exponents`, started from the closed-form modes perturbed by
-    the creep damping (:func:`perturbed_exponent`).
+    exponents are :func:`exponents_of_modes` with the creep damping added.
 
     Examples
     --------
@@ -288,17 +316,7 @@ def steady_sliding(
     >>> print(f"{op.pick(op.growth_rates)[0]:.3f} /s at {op.pick(op.frequencies)[0]:.1f} Hz")
     1.851 /s at 1101.7 Hz
     """
-    xi_o, xi_c = nominal_creepage, critical_creep
-    if math.isnan(slip_slope) or math.isnan(sliding_slope):
-        mu = creep.de_beer_friction(
-            xi_o, static_friction, contact_parameter, normal_load, rolling_speed
-        )
-        slope = creep.de_beer_slope(
-            xi_o, static_friction, contact_parameter, normal_load, rolling_speed
-        )
-    else:
-        mu = creep.bilinear_friction(xi_o, slip_slope, sliding_slope, xi_c)
-        slope = creep.bilinear_slope(xi_o, slip_slope, sliding_slope, xi_c)
+    mu, slope = friction, creep_slope
     sin_q, cos_q = math.sin(mode_angle), math.cos(mode_angle)
     kH = contact_stiffness
     k11, k12, k21, k22 = stiffness_matrix(
@@ -311,21 +329,9 @@ def steady_sliding(
     y_r = -k21 * load / det
     f_n = kH * (y_w * sin_q - y_r)
     c11 = wheel_damping + slope * (normal_load + f_n) / rolling_speed
-    creep_damping = c11 - wheel_damping
-    m = modes
-    exponents = quartic_exponents(
-        wheel_mass,
-        c11,
-        k11,
-        rail_mass,
-        rail_damping,
-        k22,
-        k12 * k21,
-        perturbed_exponent(m.eigenvalue_1, m.modal_damping_1, 1.0 + 0j, m.modal_mass_1,
-                           creep_damping),
-        perturbed_exponent(m.eigenvalue_2, m.modal_damping_2, m.forcing_factor_2,
-                           m.modal_mass_2, creep_damping),
-    )  # fmt: skip
+    exponents = exponents_of_modes(
+        wheel_mass, c11, k11, rail_mass, rail_damping, k22, k12 * k21, modes, c11 - wheel_damping
+    )
     return SteadySliding(mu, slope, y_w, y_r, f_n, c11, (k11, k12, k21, k22), exponents)
 
 

@@ -20,9 +20,9 @@ from numpy.typing import NDArray
 from domain import amplitude, columns, coupling
 from domain.arrays import Array
 from domain.batch import CaseBatch, Columns
-from domain.compiled import MAX_THREADS, equation, kernel, parallel_kernel
+from domain.compiled import MAX_THREADS, PARALLEL_LOCK, equation, kernel, parallel_kernel
 from domain.coupling import Regime
-from domain.linearisation import CaseLinearisation, linearise_row
+from domain.linearisation import CaseLinearisation, linearise_case, linearise_row
 
 #: |f_np| above which the paper's analytical errors exceeded 3 dB (36).
 NON_PROPORTIONALITY_LIMIT = 500.0
@@ -412,6 +412,81 @@ def _predict_rows_parallel(c: Columns, out: NDArray[np.float64], codes: NDArray[
         _predict_row(c, i, out, codes)
 
 
+@kernel
+def predict_one(
+    wheel_mass: float,
+    wheel_damping: float,
+    wheel_stiffness: float,
+    sliding_direction: float,
+    mode_angle: float,
+    rail_vertical_mass: float,
+    rail_vertical_damping: float,
+    rail_vertical_stiffness: float,
+    rail_lateral_mass: float,
+    rail_lateral_damping: float,
+    rail_lateral_stiffness: float,
+    contact_stiffness: float,
+    normal_load: float,
+    contact_angle: float,
+    static_friction: float,
+    critical_creep: float,
+    contact_parameter: float,
+    slip_slope: float,
+    sliding_slope: float,
+    angle_of_attack: float,
+    rolling_speed: float,
+    spl_offset: float,
+) -> CasePrediction:
+    """The prediction of one case from its fields (those of :class:`CaseBatch`, in order;
+    NaN slopes are tuned by (35)), without arrays: a compiled call of a few microseconds.
+
+    Examples
+    --------
+    Table 1 (Meehan 2020) at θ_c = 0, q = θ_c:
+
+    >>> p = predict_one(74.5, 103.0, 3.57e9, -1.0, 0.0, 57.6, 2.21e4, 2.754e9, 14.4, 1.547e4,
+    ...                 6.885e8, 1.12e9, 1000.0, 0.0, 0.478, 0.007, 2.733e5, math.nan,
+    ...                 math.nan, 0.016, 17.8, 130.0)
+    >>> print(p.squeal, f"{p.spl:.1f} dB at {p.frequency:.0f} Hz")
+    True 115.7 dB at 1102 Hz
+    """
+    lin = linearise_case(
+        wheel_mass,
+        wheel_damping,
+        wheel_stiffness,
+        sliding_direction,
+        mode_angle,
+        rail_vertical_mass,
+        rail_vertical_damping,
+        rail_vertical_stiffness,
+        rail_lateral_mass,
+        rail_lateral_damping,
+        rail_lateral_stiffness,
+        contact_stiffness,
+        normal_load,
+        contact_angle,
+        static_friction,
+        critical_creep,
+        contact_parameter,
+        slip_slope,
+        sliding_slope,
+        angle_of_attack,
+        rolling_speed,
+    )
+    return predict_case(
+        lin,
+        wheel_mass,
+        wheel_damping,
+        mode_angle,
+        contact_angle,
+        critical_creep,
+        static_friction,
+        angle_of_attack,
+        rolling_speed,
+        spl_offset,
+    )
+
+
 @dataclass(frozen=True)
 class SquealPrediction:
     """Analytical squeal prediction of a batch of cases; arrays of the batch shape.
@@ -450,7 +525,7 @@ class SquealPrediction:
     within_creep_model : numpy.ndarray of bool
         The amplitude is a number inside the bilinear creep model's range.
     non_proportionality : numpy.ndarray
-        f_np (36) [-]; ±inf for one-way coupling.
+        f_np (36) [-]; +inf for one-way coupling.
     reverse_sliding_limit : numpy.ndarray
         Amplitude at which the creep reaches reverse full sliding [m/s].
     friction, nominal_creepage, slip_slope, sliding_slope : numpy.ndarray
@@ -523,7 +598,8 @@ def predict(case: CaseBatch, workers: int | None = None) -> SquealPrediction:
         Threads for a batch of at least :data:`PARALLEL_THRESHOLD` cases (default: numba's
         thread count, the number of cores); ``1`` keeps every batch in the calling thread.
         Smaller batches always run in the calling thread, which never starts numba's thread
-        pool (a process that forks afterwards must not have started it).
+        pool (a process that forks afterwards must not have started it); so does a batch that
+        finds another parallel kernel running (:data:`domain.compiled.PARALLEL_LOCK`).
 
     Returns
     -------
@@ -549,53 +625,56 @@ def predict(case: CaseBatch, workers: int | None = None) -> SquealPrediction:
     .. [1] Meehan (2020), eqs. (9), (17)–(24), (36).
     """
     shape = case.shape
-    n = int(np.prod(shape))
+    n = math.prod(shape)
     out = np.empty((len(_Real), n))
     codes = np.empty((len(_Code), n), dtype=np.int8)
     threads = MAX_THREADS if workers is None else workers
-    if n >= PARALLEL_THRESHOLD and threads > 1:
-        numba.set_num_threads(min(threads, MAX_THREADS))
-        _predict_rows_parallel(case.columns(), out, codes)
+    if n >= PARALLEL_THRESHOLD and threads > 1 and PARALLEL_LOCK.acquire(blocking=False):
+        try:
+            previous = numba.get_num_threads()
+            numba.set_num_threads(min(threads, MAX_THREADS))
+            try:
+                _predict_rows_parallel(case.columns(), out, codes)
+            finally:
+                numba.set_num_threads(previous)  # the calling thread's setting, as it was
+        finally:
+            PARALLEL_LOCK.release()
     else:
         _predict_rows(case.columns(), out, codes)
     R, K = _Real, _Code
-
-    def real(row: int) -> Array:
-        result: Array = out[row].reshape(shape)
-        return result
-
-    def code(row: int) -> NDArray[np.int8]:
-        result: NDArray[np.int8] = codes[row].reshape(shape)
-        return result
+    # One reshape for all rows: a batch of one pays for the Python around the loop, not for
+    # the loop (2.9 µs of about 20).
+    real = out.reshape(len(_Real), *shape)
+    code = codes.reshape(len(_Code), *shape)
 
     return SquealPrediction(
-        squeal=code(K.SQUEAL).view(np.bool_),
-        velocity_amplitude=real(R.VELOCITY_AMPLITUDE),
-        velocity_amplitude_taylor=real(R.VELOCITY_AMPLITUDE_TAYLOR),
-        spl=real(R.SPL),
-        frequency=real(R.FREQUENCY),
-        growth_rate=real(R.GROWTH_RATE),
-        mode=code(K.MODE),
-        closed_form_squeal=code(K.CLOSED_FORM_SQUEAL).view(np.bool_),
-        closed_form_growth_rate=real(R.CLOSED_FORM_GROWTH_RATE),
-        regime=code(K.REGIME),
-        coupling_effect=code(K.COUPLING_EFFECT),
-        modal_damping=real(R.MODAL_DAMPING),
-        amplitude_status=code(K.AMPLITUDE_STATUS),
-        amplitude_source=code(K.AMPLITUDE_SOURCE),
-        warnings=real(R.WARNINGS).astype(np.int16),
-        within_creep_model=code(K.WITHIN_CREEP_MODEL).view(np.bool_),
-        non_proportionality=real(R.NON_PROPORTIONALITY),
-        reverse_sliding_limit=real(R.REVERSE_SLIDING_LIMIT),
-        friction=real(R.FRICTION),
-        nominal_creepage=real(R.NOMINAL_CREEPAGE),
-        slip_slope=real(R.SLIP_SLOPE),
-        sliding_slope=real(R.SLIDING_SLOPE),
-        local_slope=real(R.LOCAL_SLOPE),
-        static_displacement=np.stack(
-            [real(R.WHEEL_DISPLACEMENT), real(R.RAIL_DISPLACEMENT)], axis=-1
+        squeal=code[K.SQUEAL].view(np.bool_),
+        velocity_amplitude=real[R.VELOCITY_AMPLITUDE],
+        velocity_amplitude_taylor=real[R.VELOCITY_AMPLITUDE_TAYLOR],
+        spl=real[R.SPL],
+        frequency=real[R.FREQUENCY],
+        growth_rate=real[R.GROWTH_RATE],
+        mode=code[K.MODE],
+        closed_form_squeal=code[K.CLOSED_FORM_SQUEAL].view(np.bool_),
+        closed_form_growth_rate=real[R.CLOSED_FORM_GROWTH_RATE],
+        regime=code[K.REGIME],
+        coupling_effect=code[K.COUPLING_EFFECT],
+        modal_damping=real[R.MODAL_DAMPING],
+        amplitude_status=code[K.AMPLITUDE_STATUS],
+        amplitude_source=code[K.AMPLITUDE_SOURCE],
+        warnings=real[R.WARNINGS].astype(np.int16),
+        within_creep_model=code[K.WITHIN_CREEP_MODEL].view(np.bool_),
+        non_proportionality=real[R.NON_PROPORTIONALITY],
+        reverse_sliding_limit=real[R.REVERSE_SLIDING_LIMIT],
+        friction=real[R.FRICTION],
+        nominal_creepage=real[R.NOMINAL_CREEPAGE],
+        slip_slope=real[R.SLIP_SLOPE],
+        sliding_slope=real[R.SLIDING_SLOPE],
+        local_slope=real[R.LOCAL_SLOPE],
+        static_displacement=np.moveaxis(
+            real[R.WHEEL_DISPLACEMENT : R.RAIL_DISPLACEMENT + 1], 0, -1
         ),
-        unpredictable_code=code(K.UNPREDICTABLE),
+        unpredictable_code=code[K.UNPREDICTABLE],
         case=case,
     )
 

@@ -29,8 +29,7 @@ from domain._dop853_kernel import attempt, dense
 from domain.amplitude import sound_pressure_level
 from domain.arrays import Array
 from domain.batch import CaseBatch
-from domain.creep import nominal_creepage
-from domain.elementwise import elementwise
+from domain.compiled import PARALLEL_LOCK
 from domain.equations_of_motion import N_PARAMS, Param, contact_forces, rhs
 
 #: Columns of the sampled history.
@@ -310,9 +309,7 @@ def kernel_parameters(batch: CaseBatch) -> Array:
     p[:, Param.STATIC_FRICTION] = c.static_friction.ravel()
     p[:, Param.CONTACT_PARAMETER] = c.contact_parameter.ravel()
     p[:, Param.ROLLING_SPEED] = c.rolling_speed.ravel()
-    p[:, Param.NOMINAL_CREEPAGE] = elementwise(
-        nominal_creepage, c.angle_of_attack, c.contact_angle
-    ).ravel()
+    p[:, Param.NOMINAL_CREEPAGE] = c.nominal_creepage.ravel()
     p[:, Param.INVERSE_WHEEL_MASS] = 1.0 / p[:, Param.WHEEL_MASS]
     p[:, Param.INVERSE_RAIL_MASS] = 1.0 / p[:, Param.RAIL_MASS]
     p[:, Param.CREEPAGE_PER_VELOCITY] = p[:, Param.SLIDING_DIRECTION] / (
@@ -668,9 +665,11 @@ def simulate_batch(
                         ATTEMPTS_PER_CALL,
                     )
             else:
-                _advance_batch(
-                    states, t, sample_dt, params, rtol, atol, samples, status, ATTEMPTS_PER_CALL
-                )
+                with PARALLEL_LOCK:  # one parallel kernel at a time (domain.compiled)
+                    _advance_batch(
+                        states, t, sample_dt, params, rtol, atol, samples, status,
+                        ATTEMPTS_PER_CALL,
+                    )  # fmt: skip
             paused = status == PAUSED
             if not paused.any():
                 break

@@ -51,7 +51,7 @@ class StabilityAnalysis:
     exact : domain.linearisation.ExactModes
         The complex eigenvalues of the closed form's linearisation.
     non_proportionality : numpy.ndarray
-        f_np (36) [-]; ±inf for one-way coupling.
+        f_np (36) [-]; +inf for one-way coupling.
     optimum : OptimumAngleArrays
         Mode angles of maximum viscous amplification and decay (27).
     max_stiffness_coupling_damping : numpy.ndarray

@@ -15,9 +15,9 @@ def tune_memory_allocator() -> bool:
     """Keep freed array buffers in the heap instead of unmapping them (glibc only).
 
     By default glibc serves each allocation above 128 KiB with a fresh mmap and unmaps it on
-    free, so every temporary array of a large batch pays page faults on first touch; on the
-    reference machine that is a third of the domain's time on 100,000 cases. Raising the mmap
-    and trim thresholds lets the heap reuse those pages. Returns whether it took effect.
+    free, so every large array of a batch (its columns, the prediction's results, a decoded
+    body) pays page faults on first touch. Raising the mmap and trim thresholds lets the heap
+    reuse those pages. Returns whether it took effect.
     """
     if not sys.platform.startswith("linux"):
         return False

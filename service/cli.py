@@ -120,8 +120,8 @@ def _serve(args: argparse.Namespace) -> int:
     requeued = recover()
     if requeued:
         print(f"squeal: {requeued} queued or interrupted job(s) queued again", file=sys.stderr)
-    # The operating point's kernel loaded before the first request (the engine's, which
-    # starts a thread pool, only after the fork, at the first ?amplitude=simulate).
+    # The analytical kernels loaded before the first request (the engine's, which starts a
+    # thread pool, only after the fork, at the first ?amplitude=simulate).
     load_kernels(engine=False)
     consumer = multiprocessing.get_context("fork").Process(
         target=_workers, args=(job_queue().huey, workers, sock), name="squeal-workers"
@@ -146,10 +146,17 @@ def _serve(args: argparse.Namespace) -> int:
 
 def _warmup(args: argparse.Namespace) -> int:
     """Compile the kernels into their on-disk cache, so that no start and no first job waits
-    for the compiler (make serve, make test and the Dockerfile run it after installing)."""
+    for the compiler (make serve, make test and the Dockerfile run it after installing); the
+    caches of earlier versions of the sources are removed."""
+    from domain import CACHE_DIRECTORY, prune_caches
     from service.jobs.worker_process import load_kernels
 
     print(f"squeal: kernels compiled or loaded in {load_kernels():.1f} s", file=sys.stderr)
+    removed = prune_caches()
+    print(
+        f"squeal: kernel cache {CACHE_DIRECTORY}; {len(removed)} older cache(s) removed",
+        file=sys.stderr,
+    )
     return 0
 
 

@@ -154,7 +154,7 @@ def test_closed_form_growth_matches_exact_eigenvalues(seed: int) -> None:
     # measured worst 2.8 % over 1,000,000 random cases of this domain (seeds 0–249 of 4,000);
     # at 20 γ the worst is 20 %, at 100 γ 1.2 %.
     lin = linearise(random_cases(np.random.default_rng(seed), 2000))
-    exact = lin.exact()
+    exact = lin.exact_modes
     M, C, _ = lin.matrices()
     gamma = np.maximum(np.abs(C[:, 0, 0] / M[:, 0, 0]), np.abs(C[:, 1, 1] / M[:, 1, 1])) / 2
     w = np.sqrt(lin.modes.eigenvalues)
@@ -171,14 +171,14 @@ def test_growth_reference_cases_match_exact() -> None:
     # 143.6 against 143.4 1/s. Tolerances: 2 % and 0.5 % (what the closed form achieves here).
     for case, rel in ((table1(contact_angle=0.16), 0.02), (stiffness_case(), 5e-3)):
         lin = linearise(case)
-        assert lin.growth_rates.max() == pytest.approx(lin.exact().growth_rates.max(), rel=rel)
+        assert lin.growth_rates.max() == pytest.approx(lin.exact_modes.growth_rates.max(), rel=rel)
 
 
 def test_stiffness_pair_brackets_the_exact_pair() -> None:
     # Under stiffness coupling mode 1's (c_s1-, c_s1+) give the growing and decaying roots.
     lin = linearise(stiffness_case())
-    grow, decay = lin.growth_rate_pairs()[0, 0]
-    exact = np.sort(lin.exact().growth_rates[0])
+    grow, decay = lin.pair_growth_rates[0, 0]
+    exact = np.sort(lin.exact_modes.growth_rates[0])
     assert grow == pytest.approx(exact[1], rel=5e-3)
     assert decay == pytest.approx(exact[0], rel=0.02)
 

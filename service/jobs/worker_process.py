@@ -12,6 +12,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
 from huey import Huey
 from huey.consumer import Consumer
 
@@ -40,7 +41,7 @@ def load_kernels(engine: bool = True) -> float:
     engine's for one run and for a batch; the seconds it took.
 
     The batch kernel starts numba's thread pool, which a forked child cannot use: a process
-    that forks workers afterwards loads the operating point's kernel alone.
+    that forks workers afterwards loads the analytical kernels alone (one thread).
     """
     from domain.batch import CaseBatch
     from domain.parameters import MEEHAN2020
@@ -54,6 +55,12 @@ def load_kernels(engine: bool = True) -> float:
     if engine:
         simulate(CaseBatch.from_case(MEEHAN2020), duration=1e-3)
         simulate_batch(CaseBatch.from_case(MEEHAN2020, contact_angle=[0.0, 0.1]), duration=1e-3)
+        # The analytical loop over the cores, compiled here rather than by a first large
+        # batch (a minute on a fresh cache).
+        from domain.prediction import PARALLEL_THRESHOLD
+
+        n = PARALLEL_THRESHOLD
+        predict(CaseBatch.from_case(MEEHAN2020, contact_angle=np.linspace(0.0, 0.3, n)))
     return time.perf_counter() - started
 
 
