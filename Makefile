@@ -45,6 +45,7 @@ test-fast: $(VENV)/.test
 	$(BIN)/python -m pytest -q -m "not slow"
 
 bench: $(VENV)/.test
+	$(BIN)/python bench/domain.py
 	$(BIN)/python bench/predict.py
 	$(BIN)/python bench/simulate.py
 
