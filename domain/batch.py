@@ -174,13 +174,16 @@ class CaseBatch:
         q = arrays["mode_angle"]
         if np.isnan(q).any():
             arrays["mode_angle"] = np.where(np.isnan(q), arrays["contact_angle"], q)
-        # Contiguous, and at least one-dimensional: scalars make a batch of one.
-        return cls(
-            **{
-                n: a if a.ndim and a.flags.c_contiguous else np.ascontiguousarray(a)
-                for n, a in arrays.items()
-            }
-        )
+        # One block, a row per field (at least one-dimensional: scalars make a batch of one):
+        # the fields are its rows, and :meth:`columns` hands the block to the compiled loops
+        # without a copy.
+        shape = np.shape(given[0]) or (1,)
+        block = np.empty((len(names), *shape))
+        for k, name in enumerate(names):
+            block[k] = arrays[name]
+        batch = cls(**{name: block[k] for k, name in enumerate(names)})
+        object.__setattr__(batch, "_block", block)
+        return batch
 
     @classmethod
     def from_columns(cls, columns: Mapping[str, ArrayLike]) -> CaseBatch:
@@ -215,9 +218,20 @@ class CaseBatch:
         return self.wheel_mass.shape
 
     def columns(self) -> Columns:
-        """The fields as one-dimensional arrays in the order of :mod:`domain.columns`, what the
-        compiled batch loops take (views: the arrays are contiguous)."""
-        return tuple(getattr(self, name).ravel() for name in _FIELD_NAMES)
+        """The fields as the rows of one array, shape (fields, cases), in the order of
+        :mod:`domain.columns`: what the compiled batch loops take.
+
+        A batch made by :meth:`from_arrays` holds its fields in such a block already (no
+        copy); one made otherwise (``dataclasses.replace``, the constructor) is stacked.
+        One array rather than a tuple of arrays: the compiled loops index it without the
+        reference counting that taking an array out of a tuple costs in every iteration (half
+        the loop's time).
+        """
+        # Only from_arrays sets the block, and a frozen batch keeps its fields: they are its rows.
+        block: Array | None = getattr(self, "_block", None)
+        if block is not None:
+            return block.reshape(len(_FIELD_NAMES), self.wheel_mass.size)
+        return np.stack([np.ravel(getattr(self, name)) for name in _FIELD_NAMES])
 
     def _at_contact_angle(self, vertical: Array, lateral: Array) -> Array:
         out = np.empty(self.shape)
@@ -265,5 +279,5 @@ _FIELD_NAMES = tuple(f.name for f in fields(CaseBatch))
 if tuple(getattr(columns, n.upper()) for n in _FIELD_NAMES) != tuple(range(len(_FIELD_NAMES))):
     raise ImportError("domain.columns must number the fields of CaseBatch in their order")
 
-#: A batch's fields as the compiled loops take them: one-dimensional float arrays.
-Columns = tuple[Array, ...]
+#: A batch's fields as the compiled loops take them: a float array of shape (fields, cases).
+Columns = Array

@@ -177,27 +177,27 @@ def linearise_case(
 def linearise_row(c: Columns, i: int) -> CaseLinearisation:
     """:func:`linearise_case` of case ``i`` of a batch's columns."""
     return linearise_case(
-        c[columns.WHEEL_MASS][i],
-        c[columns.WHEEL_DAMPING][i],
-        c[columns.WHEEL_STIFFNESS][i],
-        c[columns.SLIDING_DIRECTION][i],
-        c[columns.MODE_ANGLE][i],
-        c[columns.RAIL_VERTICAL_MASS][i],
-        c[columns.RAIL_VERTICAL_DAMPING][i],
-        c[columns.RAIL_VERTICAL_STIFFNESS][i],
-        c[columns.RAIL_LATERAL_MASS][i],
-        c[columns.RAIL_LATERAL_DAMPING][i],
-        c[columns.RAIL_LATERAL_STIFFNESS][i],
-        c[columns.CONTACT_STIFFNESS][i],
-        c[columns.NORMAL_LOAD][i],
-        c[columns.CONTACT_ANGLE][i],
-        c[columns.STATIC_FRICTION][i],
-        c[columns.CRITICAL_CREEP][i],
-        c[columns.CONTACT_PARAMETER][i],
-        c[columns.SLIP_SLOPE][i],
-        c[columns.SLIDING_SLOPE][i],
-        c[columns.ANGLE_OF_ATTACK][i],
-        c[columns.ROLLING_SPEED][i],
+        c[columns.WHEEL_MASS, i],
+        c[columns.WHEEL_DAMPING, i],
+        c[columns.WHEEL_STIFFNESS, i],
+        c[columns.SLIDING_DIRECTION, i],
+        c[columns.MODE_ANGLE, i],
+        c[columns.RAIL_VERTICAL_MASS, i],
+        c[columns.RAIL_VERTICAL_DAMPING, i],
+        c[columns.RAIL_VERTICAL_STIFFNESS, i],
+        c[columns.RAIL_LATERAL_MASS, i],
+        c[columns.RAIL_LATERAL_DAMPING, i],
+        c[columns.RAIL_LATERAL_STIFFNESS, i],
+        c[columns.CONTACT_STIFFNESS, i],
+        c[columns.NORMAL_LOAD, i],
+        c[columns.CONTACT_ANGLE, i],
+        c[columns.STATIC_FRICTION, i],
+        c[columns.CRITICAL_CREEP, i],
+        c[columns.CONTACT_PARAMETER, i],
+        c[columns.SLIP_SLOPE, i],
+        c[columns.SLIDING_SLOPE, i],
+        c[columns.ANGLE_OF_ATTACK, i],
+        c[columns.ROLLING_SPEED, i],
     )
 
 
@@ -315,7 +315,7 @@ def _linearise_rows(c: Columns, out: NDArray[np.float64], z: NDArray[np.complex1
     for i in range(out.shape[1]):
         lin = linearise_row(c, i)
         m, op = lin.modes, lin.steady
-        kz, kz3a, V0 = lin.creep_slope, lin.contact_parameter, c[columns.ROLLING_SPEED][i]
+        kz, kz3a, V0 = lin.creep_slope, lin.contact_parameter, c[columns.ROLLING_SPEED, i]
         out[R.NOMINAL_CREEPAGE, i] = lin.nominal_creepage
         out[R.FRICTION, i] = lin.friction
         out[R.SLIP_SLOPE, i] = lin.slip_slope
@@ -353,9 +353,9 @@ def _linearise_rows(c: Columns, out: NDArray[np.float64], z: NDArray[np.complex1
         out[R.OP_WHEEL_DAMPING, i] = op.wheel_damping
         out[R.OP_K11, i], out[R.OP_K12, i], out[R.OP_K21, i], out[R.OP_K22, i] = op.stiffness
         out[R.OP_NON_OSCILLATORY, i] = op.exponents.non_oscillatory
-        q, dw = c[columns.MODE_ANGLE][i], c[columns.SLIDING_DIRECTION][i]
-        kH, kw = c[columns.CONTACT_STIFFNESS][i], c[columns.WHEEL_STIFFNESS][i]
-        mw, cw = c[columns.WHEEL_MASS][i], c[columns.WHEEL_DAMPING][i]
+        q, dw = c[columns.MODE_ANGLE, i], c[columns.SLIDING_DIRECTION, i]
+        kH, kw = c[columns.CONTACT_STIFFNESS, i], c[columns.WHEEL_STIFFNESS, i]
+        mw, cw = c[columns.WHEEL_MASS, i], c[columns.WHEEL_DAMPING, i]
         k = coupling.stiffness_matrix(kw, lin.rail_stiffness, kH, q, lin.friction, dw)
         out[R.K11, i], out[R.K12, i], out[R.K21, i], out[R.K22, i] = k
         out[R.LINEAR_WHEEL_DAMPING, i] = coupling.effective_damping(cw, 1.0, kz, kz3a, V0)

@@ -359,15 +359,15 @@ def _predict_row(c: Columns, i: int, out: NDArray[np.float64], codes: NDArray[np
     lin = linearise_row(c, i)
     p = predict_case(
         lin,
-        c[columns.WHEEL_MASS][i],
-        c[columns.WHEEL_DAMPING][i],
-        c[columns.MODE_ANGLE][i],
-        c[columns.CONTACT_ANGLE][i],
-        c[columns.CRITICAL_CREEP][i],
-        c[columns.STATIC_FRICTION][i],
-        c[columns.ANGLE_OF_ATTACK][i],
-        c[columns.ROLLING_SPEED][i],
-        c[columns.SPL_OFFSET][i],
+        c[columns.WHEEL_MASS, i],
+        c[columns.WHEEL_DAMPING, i],
+        c[columns.MODE_ANGLE, i],
+        c[columns.CONTACT_ANGLE, i],
+        c[columns.CRITICAL_CREEP, i],
+        c[columns.STATIC_FRICTION, i],
+        c[columns.ANGLE_OF_ATTACK, i],
+        c[columns.ROLLING_SPEED, i],
+        c[columns.SPL_OFFSET, i],
     )
     out[R.VELOCITY_AMPLITUDE, i] = p.velocity_amplitude
     out[R.VELOCITY_AMPLITUDE_TAYLOR, i] = p.velocity_amplitude_taylor
