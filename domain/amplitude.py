@@ -20,8 +20,11 @@ from numpy.typing import NDArray
 from domain.compiled import equation, kernel
 from domain.creep import nominal_creepage
 
-#: Iteration cap of the Newton solve of (23); it converges in two or three.
+#: Iteration cap of the Newton solve of (23); it converges in one or two.
 _NEWTON_ITERATIONS = 40
+#: A Newton step below this times x is the last one needed: the error after it is of order
+#: step² cot x / x² relative to x (the left side's f″/2f′ is −cot x ≤ 1/x), under 1e-16.
+_LAST_STEP = 1e-8
 #: (−1)^((n−1)/2) / n! for n = 19, 17, …, 3: the odd Taylor series of sin y − y, by Horner.
 _SERIES = tuple((-1.0) ** ((n - 1) // 2) / math.factorial(n) for n in range(19, 1, -2))
 
@@ -130,8 +133,8 @@ def critical_phase(ratio: float) -> float:
     The left side falls monotonically from 0 to −π on (0, π/2) (its derivative is −4 sin² x)
     and is concave there, so the root is unique and Newton's method converges to it from a
     start near it. The start is a polynomial in u = (−R)^{1/3}, fitted once at import to the
-    exact relation (good to about 1e-9 rad); Newton steps follow until a step is below a few
-    ulp.
+    exact relation (good to about 1e-9 rad); Newton steps follow until one is below
+    1e-8 x, after which the error is under 1e-16 x (:data:`_LAST_STEP`): usually one step.
 
     Examples
     --------
@@ -156,7 +159,7 @@ def critical_phase(ratio: float) -> float:
     for _ in range(_NEWTON_ITERATIONS):
         step = (_sin_minus_identity(2.0 * x) - ratio) / (-4.0 * math.sin(x) ** 2)
         x = min(x - step, math.pi / 2)
-        if not abs(step) > 16 * 2.220446049250313e-16 * x:
+        if not abs(step) > _LAST_STEP * x:
             break
     return x
 

@@ -10,6 +10,7 @@ that the batch's finiteness checks refuse, instead of stopping the batch.
 
 from __future__ import annotations
 
+import math
 import threading
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
@@ -40,6 +41,33 @@ def kernel(function: F) -> F:
 def parallel_kernel(function: F) -> F:
     """A batch loop over the cores (``numba.prange``): compiled, cached, IEEE division."""
     return cast(F, _PARALLEL_KERNEL(function))
+
+
+@equation
+def modulus(z: complex) -> float:
+    """|z| without hypot's overflow guard [the unit of z].
+
+    hypot, which numba's abs of a complex calls, is several times slower than a square root;
+    the equations' complex values (exponents scaled to order one, eigenvalues of up to about
+    1e12 rad²/s²) are far from where squaring overflows.
+    """
+    return math.sqrt(z.real * z.real + z.imag * z.imag)
+
+
+@equation
+def complex_sqrt(z: complex) -> complex:
+    """The principal square root of z, from one real square root and a division.
+
+    The half whose square root is taken, (|z| ± x)/2, is the one without cancellation; the
+    other part follows from y / (2 t).
+    """
+    x, y = z.real, z.imag
+    r = modulus(z)
+    if x >= 0:
+        t = math.sqrt(0.5 * (r + x))
+        return complex(t, y / (2.0 * t)) if t > 0 else 0j
+    t = math.sqrt(0.5 * (r - x))
+    return complex(abs(y) / (2.0 * t), math.copysign(t, y))
 
 
 #: The most threads a parallel kernel can use (numba's pool size, the cores by default).

@@ -15,7 +15,6 @@ References
 
 from __future__ import annotations
 
-import cmath
 import math
 from dataclasses import dataclass
 from enum import IntEnum
@@ -25,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from domain.arrays import Array, CodeArray, ComplexArray
-from domain.compiled import equation, kernel
+from domain.compiled import complex_sqrt, equation, kernel
 
 
 class Regime(IntEnum):
@@ -183,7 +182,7 @@ def system_modal_damping(
     if not discriminant < 0:
         return modal_damping.real, modal_damping.real
     x = modal_damping / (2.0 * modal_mass)
-    root = cmath.sqrt(x * x - eigenvalue)
+    root = complex_sqrt(x * x - eigenvalue)
     a = 2.0 * modal_mass.real * (x - root).real
     b = 2.0 * modal_mass.real * (x + root).real
     return min(a, b), max(a, b)
@@ -278,7 +277,7 @@ def modal_coupling(
     delta = ww2 - wr2
     D = delta * delta + 4.0 * f * kH * kH / (mw * mr)
     branch = 1.0 if (D < 0 or delta <= 0) else -1.0
-    root = branch * cmath.sqrt(complex(D))
+    root = branch * (complex(math.sqrt(D), 0.0) if D >= 0 else complex(0.0, math.sqrt(-D)))
     lam1 = (ww2 + wr2 - root) / 2.0
     lam2 = (ww2 + wr2 + root) / 2.0
     den = delta - root

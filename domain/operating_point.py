@@ -15,7 +15,6 @@ References
 
 from __future__ import annotations
 
-import cmath
 import math
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -24,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from domain.arrays import Array, ComplexArray
-from domain.compiled import equation, kernel
+from domain.compiled import complex_sqrt, equation, kernel, modulus
 from domain.coupling import ClosedFormModes, stiffness_matrix
 
 #: Newton steps on each exponent from the closed-form modes' estimate.
@@ -65,9 +64,9 @@ def perturbed_exponent(
     >>> print(f"{s.real:.3f} {s.imag:.1f}")
     0.930 6928.2
     """
-    return 1j * cmath.sqrt(eigenvalue) - (modal_damping + forcing_factor * wheel_damping_change) / (
-        2.0 * modal_mass
-    )
+    return 1j * complex_sqrt(eigenvalue) - (
+        modal_damping + forcing_factor * wheel_damping_change
+    ) / (2.0 * modal_mass)
 
 
 @kernel
@@ -138,9 +137,9 @@ def _newton_root(
     c3, c2 = aw + ar, bw + br + aw * ar
     c1, c0 = aw * br + ar * bw, bw * br - kappa
     p = ((z + aw) * z + bw) * ((z + ar) * z + br) - kappa
-    r = abs(z)
+    r = modulus(z)
     scale = (((r + abs(c3)) * r + abs(c2)) * r + abs(c1)) * r + abs(c0)
-    return z, abs(p) <= RESIDUAL_TOLERANCE * scale and z.imag > 0
+    return z, modulus(p) <= RESIDUAL_TOLERANCE * scale and z.imag > 0
 
 
 @equation
@@ -198,7 +197,7 @@ def quartic_exponents(
     kappa = k12k21 / (mw * mr * w0**4)
     z1, ok1 = _newton_root(start_1 / w0, aw, bw, ar, br, kappa)
     z2, ok2 = _newton_root(start_2 / w0, aw, bw, ar, br, kappa)
-    distinct = abs(z1 - z2) > 1e-6 * max(abs(z1), abs(z2), 1e-300)
+    distinct = modulus(z1 - z2) > 1e-6 * max(modulus(z1), modulus(z2), 1e-300)
     if ok1 and ok2 and distinct:
         return Exponents(z1 * w0, z2 * w0, False)
     return _state_matrix_exponents(
