@@ -1,8 +1,10 @@
 """Nonlinear time-domain squeal simulation of Meehan (2020) §2.1, equations (1)–(6).
 
 A compiled (numba) adaptive Dormand–Prince 8(5,3) integrator with its 7th-order dense output
-at the requested sample rate, advanced in chunks of physical time so that a caller can report
-progress and stop a run between chunks; a batch of cases runs in parallel over the cores.
+at the requested sample rate, advanced in rounds of a bounded number of step attempts so
+that a caller can report progress and stop a run between rounds; a batch of cases runs in
+parallel over the cores, each run going on by itself within a round (no barrier per step of
+physical time).
 
 References
 ----------
@@ -47,7 +49,8 @@ N_CHANNELS = len(CHANNELS)
 #: Default relative and absolute tolerances of the error control (the speed reference's).
 DEFAULT_RTOL = 1e-8
 DEFAULT_ATOL = 1e-11
-#: Physical time advanced between progress reports and stop checks [s].
+#: Spacing of the times every run's steps end on [s]: the grid a run steps on alone and in
+#: a batch alike, so that a case's history does not depend on its batch.
 DEFAULT_CHUNK = 0.05
 
 _SAFETY = 0.9
@@ -55,16 +58,16 @@ _EPS = float(np.finfo(float).eps)
 _MIN_FACTOR = 0.2
 _MAX_FACTOR = 10.0
 
-# Kernel status codes: OK means the chunk reached its stop time; PAUSED that the call made
+# Kernel status codes: OK means the run reached its stop time; PAUSED that the call made
 # its most attempts and returns, so that the caller can check for a stop and the budgets.
 OK, STEP_TOO_SMALL, NON_FINITE, PAUSED, STEP_BUDGET, TIME_BUDGET = 0, 1, 2, 3, 4, 5
-#: Most step attempts of one kernel call: about 0.05 s of wall time on the reference machine,
-#: so that a stop request is seen within a fraction of a second whatever the case.
+#: Most step attempts of one kernel call per core: about 0.05 s of wall time on the reference
+#: machine, so that a stop request is seen within a fraction of a second whatever the case.
 ATTEMPTS_PER_CALL = 50_000
 
 
 class State(IntEnum):
-    """Slots of a run's integrator state row, kept between chunks."""
+    """Slots of a run's integrator state row, kept between kernel calls."""
 
     WHEEL_DISPLACEMENT = 0  #: y_w [m]
     WHEEL_VELOCITY = 1  #: ẏ_w [m/s]
@@ -223,23 +226,78 @@ def _advance(
     return status
 
 
-@numba.njit(cache=True, parallel=True, fastmath={"contract"})
-def _advance_batch(
+@numba.njit(cache=True, inline="always", fastmath={"contract"})
+def _advance_run(
+    state: NDArray[np.float64],
+    boundaries: NDArray[np.float64],
+    next_boundary: NDArray[np.int64],
+    i: int,
+    sample_dt: float,
+    p: NDArray[np.float64],
+    rtol: float,
+    atol: float,
+    samples: NDArray[np.float64],
+    status: NDArray[np.int64],
+    attempts: int,
+) -> None:
+    """Advance run ``i`` by up to ``attempts`` step attempts, through as many chunk
+    boundaries as it reaches; PAUSED if the attempts run out first."""
+    spent = 0.0
+    while status[i] == OK and next_boundary[i] < boundaries.shape[0]:
+        before = state[State.STEPS] + state[State.REJECTED]
+        code = _advance(
+            state, boundaries[next_boundary[i]], sample_dt, p, rtol, atol, samples,
+            attempts - int(spent),
+        )  # fmt: skip
+        spent += state[State.STEPS] + state[State.REJECTED] - before
+        if code == OK:
+            next_boundary[i] += 1
+        else:
+            status[i] = code
+
+
+@numba.njit(cache=True, fastmath={"contract"})
+def _advance_round(
     states: NDArray[np.float64],
-    t_stop: float,
+    boundaries: NDArray[np.float64],
+    next_boundary: NDArray[np.int64],
     sample_dt: NDArray[np.float64],
     params: NDArray[np.float64],
     rtol: float,
     atol: float,
     samples: NDArray[np.float64],
     status: NDArray[np.int64],
-    max_attempts: int,
+    attempts: int,
 ) -> None:
+    """One round of :func:`_advance_run` over the runs, in the calling thread."""
+    for i in range(states.shape[0]):
+        _advance_run(
+            states[i], boundaries, next_boundary, i, sample_dt[i], params[i], rtol, atol,
+            samples[i], status, attempts,
+        )  # fmt: skip
+
+
+@numba.njit(cache=True, parallel=True, fastmath={"contract"})
+def _advance_round_parallel(
+    states: NDArray[np.float64],
+    boundaries: NDArray[np.float64],
+    next_boundary: NDArray[np.int64],
+    sample_dt: NDArray[np.float64],
+    params: NDArray[np.float64],
+    rtol: float,
+    atol: float,
+    samples: NDArray[np.float64],
+    status: NDArray[np.int64],
+    attempts: int,
+) -> None:
+    """One round of :func:`_advance_run` over the runs, in parallel: each run goes on by
+    itself through its chunk boundaries, so that no thread waits at a boundary for the
+    others (the barrier is only at the end of the round)."""
     for i in numba.prange(states.shape[0]):
-        if status[i] == OK:
-            status[i] = _advance(
-                states[i], t_stop, sample_dt[i], params[i], rtol, atol, samples[i], max_attempts
-            )
+        _advance_run(
+            states[i], boundaries, next_boundary, i, sample_dt[i], params[i], rtol, atol,
+            samples[i], status, attempts,
+        )  # fmt: skip
 
 
 def check_case(batch: CaseBatch) -> None:
@@ -526,12 +584,12 @@ def simulate(
     rtol, atol : float
         Error control of the Dormand–Prince 8(5,3) steps (scaled as in Hairer's DOP853).
     chunk : float
-        Physical time between calls of ``progress`` and ``should_stop`` [s].
+        Spacing of the times the steps end on [s] (:data:`DEFAULT_CHUNK`).
     progress : callable, optional
-        Called with the completed fraction after each chunk.
+        Called with the completed fraction after each round of at most
+        :data:`ATTEMPTS_PER_CALL` step attempts.
     should_stop : callable, optional
-        Polled after each chunk, and within a chunk after every :data:`ATTEMPTS_PER_CALL`
-        step attempts; True stops the run and returns None.
+        Polled after each such round; True stops the run and returns None.
     max_steps : int, optional
         Step attempts (accepted and rejected) the run may take; past them it ends with status
         ``"step_budget"``.
@@ -647,43 +705,43 @@ def simulate_batch(
         params[:, Param.WHEEL_STIFFNESS] / params[:, Param.WHEEL_MASS]
     )
     status = np.zeros(n, dtype=np.int64)
+    # The chunk boundaries, summed as a run of its own would sum them: a run's steps end on
+    # them, so a case steps alike alone and in a batch.
+    edges = [min(duration, chunk)]
+    while edges[-1] < duration:
+        edges.append(min(duration, edges[-1] + chunk))
+    boundaries = np.array(edges)
+    next_boundary = np.zeros(n, dtype=np.int64)
     start = time.perf_counter()
-    t = 0.0
-    while t < duration:
-        t = min(duration, t + chunk)
-        while True:  # kernel calls of bounded length until every run reaches t or ends
-            if n == 1:  # one run: no thread-pool dispatch per call
-                if status[0] == OK:
-                    status[0] = _advance(
-                        states[0],
-                        t,
-                        sample_dt[0],
-                        params[0],
-                        rtol,
-                        atol,
-                        samples[0],
-                        ATTEMPTS_PER_CALL,
-                    )
-            else:
-                with PARALLEL_LOCK:  # one parallel kernel at a time (domain.compiled)
-                    _advance_batch(
-                        states, t, sample_dt, params, rtol, atol, samples, status,
-                        ATTEMPTS_PER_CALL,
-                    )  # fmt: skip
-            paused = status == PAUSED
-            if not paused.any():
-                break
-            status[paused] = OK
-            if should_stop is not None and should_stop():
-                return None
-            _check_budgets(states, status, max_steps, max_wall_time, start)
+    while True:
+        going = (status == OK) & (next_boundary < boundaries.size)
+        n_going = int(np.count_nonzero(going))
+        if n_going == 0:
+            break
+        # A round of about ATTEMPTS_PER_CALL attempts per core, shared by the going runs:
+        # rounds of equal work per run, so that they end together, and short enough that
+        # a stop request or a budget is seen within a fraction of a second.
+        attempts = max(1_000, ATTEMPTS_PER_CALL * numba.get_num_threads() // n_going)
+        if n == 1:  # one run: no thread-pool dispatch
+            _advance_round(
+                states, boundaries, next_boundary, sample_dt, params, rtol, atol, samples,
+                status, min(attempts, ATTEMPTS_PER_CALL),
+            )  # fmt: skip
+        else:
+            # Cases handed out one at a time (chunk size 1): a thread that is done takes the
+            # next case instead of waiting for its fixed share's slowest.
+            with PARALLEL_LOCK, numba.parallel_chunksize(1):
+                _advance_round_parallel(
+                    states, boundaries, next_boundary, sample_dt, params, rtol, atol,
+                    samples, status, attempts,
+                )  # fmt: skip
+        status[status == PAUSED] = OK
         if progress is not None:
-            progress(t / duration)
+            reached = np.where(going & (status == OK), states[:, State.TIME], duration)
+            progress(float(np.mean(np.minimum(reached, duration))) / duration)
         if should_stop is not None and should_stop():
             return None
         _check_budgets(states, status, max_steps, max_wall_time, start)
-        if np.all(status != OK):
-            break
     elapsed = time.perf_counter() - start
     reached = states[:, State.NEXT_SAMPLE].astype(np.int64)
     for i in range(n):
