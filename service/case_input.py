@@ -32,14 +32,10 @@ import numpy as np
 from pydantic import BaseModel, TypeAdapter, ValidationError
 
 from domain.batch import CASE_LAYOUT, DEFAULTED_FIELDS, CaseBatch, sliding_direction
+from domain.curving import kinematic_angle_of_attack
 from domain.parameters import PRESETS
 from service.body_validation import (
     BodyValidator,
-    batch_items,
-    check_members,
-    model_errors,
-    validate_items,
-    validated,
     validated_json,
 )
 from service.problems import MAX_REPORTED_ERRORS, ProblemError, from_validation_errors
@@ -59,7 +55,7 @@ def _model_of(annotation: Any) -> type[BaseModel] | None:
 def _leaf_paths(model: type[BaseModel], prefix: str = "") -> list[str]:
     paths: list[str] = []
     for name, info in model.model_fields.items():
-        if name == "preset":
+        if name in ("id", "preset"):
             continue
         sub = _model_of(info.annotation)
         path = f"{prefix}{name}"
@@ -72,7 +68,10 @@ LEAVES: tuple[str, ...] = tuple(_leaf_paths(Case))
 #: The rail in the contact direction (it stands for both the vertical and the lateral form).
 RAIL_FLAT = tuple(p for p in LEAVES if p.startswith("rail.") and p.count(".") == 1)
 #: The leaves the domain takes (:data:`domain.batch.CASE_LAYOUT`), in the schema's order.
-DOMAIN_LEAVES = tuple(p for p in LEAVES if p not in RAIL_FLAT)
+#: The curve geometry that may stand instead of the angle of attack (domain.curving).
+CURVING = ("operation.curve_radius", "operation.wheelbase")
+ANGLE_OF_ATTACK = "operation.angle_of_attack"
+DOMAIN_LEAVES = tuple(p for p in LEAVES if p not in RAIL_FLAT and p not in CURVING)
 RAIL_DIRECTIONAL = tuple(p for p in DOMAIN_LEAVES if p.startswith("rail."))
 #: The contact-direction leaf each vertical or lateral rail leaf takes its value from.
 FLAT_OF = {p: f"rail.{p.rsplit('.', 1)[1]}" for p in RAIL_DIRECTIONAL}
@@ -82,6 +81,8 @@ _FIELD_OF = {path: name for name, path in CASE_LAYOUT.items()}
 REQUIRED = frozenset(p for p in DOMAIN_LEAVES if _FIELD_OF[p] not in DEFAULTED_FIELDS)
 #: Leaves holding a label rather than a number.
 LABEL_LEAVES = frozenset({"wheel.position"})
+#: CSV columns read as text: the case's id, its preset and its labels.
+TEXT_COLUMNS = frozenset({"id", "preset", *LABEL_LEAVES})
 
 if set(DOMAIN_LEAVES) != set(CASE_LAYOUT.values()) or set(FLAT_OF.values()) != set(RAIL_FLAT):
     raise ImportError("service.schemas.Case and domain.batch.CASE_LAYOUT describe different cases")
@@ -100,7 +101,7 @@ def _attribute(objects: list[Any] | None, name: str, n: int) -> list[Any] | None
     return None if column[0] is None and column.count(None) == n else column
 
 
-def _read_columns(items: Sequence[Any]) -> dict[str, list[Any]]:
+def read_columns(items: Sequence[Any]) -> dict[str, list[Any]]:
     """Column per leaf of case objects (models or structs; ``None`` where absent)."""
     n = len(items)
     objects: dict[str, list[Any] | None] = {"": list(items)}
@@ -165,7 +166,7 @@ def preset(name: str) -> Case:
 def _preset(name: str | None) -> _Preset:
     if name is None:
         return _Preset({}, (None,) * 6, False)
-    columns = _read_columns([preset(name)])
+    columns = read_columns([preset(name)])
     leaves = {p: col[0] for p, col in columns.items() if col[0] is not None}
     flat = tuple(leaves.get(p) for p in RAIL_FLAT)
     directional = any(p in leaves for p in RAIL_DIRECTIONAL)
@@ -183,11 +184,24 @@ class MergedCases:
     columns: dict[str, list[Any]]
     size: int
     complete: frozenset[str]  #: the columns that hold no None
+    #: The curve geometry columns (None where a case gives an angle of attack), or None where
+    #: no case gives one.
+    curving: dict[str, list[Any]] | None = None
 
-    def case(self, index: int) -> dict[str, Any]:
-        """Case ``index`` as a nested object (absent leaves left out)."""
+    def subset(self, keep: Sequence[int]) -> MergedCases:
+        """The cases at positions ``keep``, in that order."""
+        columns = {p: [c[i] for i in keep] for p, c in self.columns.items()}
+        curving = (
+            {p: [c[i] for i in keep] for p, c in self.curving.items()} if self.curving else None
+        )
+        return MergedCases(columns, len(keep), self.complete, curving)
+
+    def case(self, index: int, curving: bool = True) -> dict[str, Any]:
+        """Case ``index`` as a nested object (absent leaves left out): the domain's leaves,
+        then (``curving``) any curve geometry its angle of attack was estimated from."""
         nested: dict[str, Any] = {}
-        for path, column in self.columns.items():
+        given = (self.columns | self.curving) if curving and self.curving else self.columns
+        for path, column in given.items():
             if column[index] is None:
                 continue
             *heads, leaf = path.split(".")
@@ -203,16 +217,21 @@ def _where(prefix: str, i: int) -> str:
 
 
 def merge_presets(
-    presets: Sequence[str | None], columns: dict[str, list[Any]], prefix: str = ""
+    presets: Sequence[str | None],
+    columns: dict[str, list[Any]],
+    prefix: str = "",
+    numbers: Sequence[int] | None = None,
 ) -> MergedCases:
     """Apply each case's preset, field by field, and check that nothing required is missing.
 
     A rail given in the contact direction (``rail.mass`` …) is given whole and replaces the
     preset's rail; a vertical/lateral rail is merged leaf by leaf with the preset's when the
     preset has that form too, and replaces it otherwise. ``prefix`` is ``"cases."`` for a
-    batch, so that problems name ``cases.3.wheel.mass``.
+    batch, so that problems name ``cases.3.wheel.mass``; ``numbers`` are the numbers
+    problems give the cases (default: their positions).
     """
     n = len(presets)
+    curving = _estimated_angles(columns, n)
     # A case gives one form of rail at most: both decoders refuse both (Rail's validator).
     flat = _given(columns, RAIL_FLAT, n)
     directional = _given(columns, RAIL_DIRECTIONAL, n)
@@ -250,10 +269,24 @@ def merge_presets(
                 complete.add(path)
         merged[path] = column
     merged.update(_merge_rail(groups, bases, columns, flat, directional, complete))
-    missing = _missing(merged, complete, flat, prefix)
+    missing = _missing(merged, complete, flat, prefix, numbers)
     if missing:
         raise ProblemError(422, f"{missing[0]['field']}: {missing[0]['message']}", missing[:50])
-    return MergedCases({p: merged[p] for p in DOMAIN_LEAVES}, n, frozenset(complete))
+    return MergedCases({p: merged[p] for p in DOMAIN_LEAVES}, n, frozenset(complete), curving)
+
+
+def _estimated_angles(columns: dict[str, list[Any]], n: int) -> dict[str, list[Any]] | None:
+    """Fill the angle of attack of each case that gives the curve geometry instead (the
+    schema's validator allows one form or the other, never both), in ``columns``; the
+    geometry columns, or None where no case gives them."""
+    radius, wheelbase = (columns[p] for p in CURVING)
+    if radius.count(None) == n:
+        return None
+    columns[ANGLE_OF_ATTACK] = [
+        a if r is None else kinematic_angle_of_attack(b, r)
+        for a, r, b in zip(columns[ANGLE_OF_ATTACK], radius, wheelbase, strict=True)
+    ]
+    return {p: columns[p] for p in CURVING}
 
 
 def _given(columns: dict[str, list[Any]], paths: Iterable[str], n: int) -> list[bool]:
@@ -308,15 +341,20 @@ def _merge_rail(
 
 
 def _missing(
-    merged: dict[str, list[Any]], complete: set[str], flat: list[bool], prefix: str
+    merged: dict[str, list[Any]],
+    complete: set[str],
+    flat: list[bool],
+    prefix: str,
+    numbers: Sequence[int] | None,
 ) -> list[dict[str, str]]:
     """Every required leaf still absent: the non-rail leaves leaf by leaf, then the rail case
     by case (a contact-direction rail under its own leaf names)."""
     errors: list[dict[str, str]] = []
 
     def add(i: int, field: str, message: str) -> None:
+        row = i if numbers is None else numbers[i]
         errors.append(
-            {"field": f"{_where(prefix, i)}{field}", "message": message, "type": "missing"}
+            {"field": f"{_where(prefix, row)}{field}", "message": message, "type": "missing"}
         )
 
     for path in DOMAIN_LEAVES:
@@ -359,21 +397,21 @@ def build_batch(merged: MergedCases) -> CaseBatch:
     return CaseBatch.from_columns(arrays)
 
 
-def _from_objects(items: Sequence[Any], prefix: str) -> MergedCases:
-    return merge_presets([c.preset for c in items], _read_columns(items), prefix)
+def merged_cases(items: Sequence[Any], prefix: str) -> MergedCases:
+    return merge_presets([c.preset for c in items], read_columns(items), prefix)
 
 
-def _fast_batch(items: Sequence[Any], prefix: str) -> CaseBatch:
-    return build_batch(_from_objects(items, prefix))
+def _batch_of(items: Sequence[Any], prefix: str) -> CaseBatch:
+    return build_batch(merged_cases(items, prefix))
 
 
 # ------------------------------------------------------------------ entry points
 
-_CASE_ADAPTER: TypeAdapter[Case] = TypeAdapter(Case)
-_CASE = BodyValidator(Case)
-_BATCH = BodyValidator(BatchRequest)
-_BATCH_DECODER = msgspec.json.Decoder(struct_for(BatchRequest))
-_CASE_LIST: Any = list[_CASE.struct]  # type: ignore[name-defined]
+CASE_ADAPTER: TypeAdapter[Case] = TypeAdapter(Case)
+CASE_VALIDATOR = BodyValidator(Case)
+BATCH_VALIDATOR = BodyValidator(BatchRequest)
+BATCH_DECODER = msgspec.json.Decoder(struct_for(BatchRequest))
+CASE_LIST: Any = list[CASE_VALIDATOR.struct]  # type: ignore[name-defined]
 
 
 def check_count(n: int, limit: int) -> None:
@@ -397,67 +435,29 @@ def _validated(parse: Any, body: Any) -> Any:
 
 def case_from_json(body: bytes) -> CaseBatch:
     """One case body to the domain's batch of one."""
-    return _fast_batch([validated_json(_CASE, body)], "")
-
-
-def batch_from_json(body: bytes, limit: int) -> CaseBatch:
-    """A batch body ``{"cases": [...]}`` to the domain's batch."""
-    check_members(body, Case, limit)
-    try:
-        cases = _BATCH_DECODER.decode(body).cases
-    except (msgspec.DecodeError, RecursionError):  # msgspec.ValidationError included
-        cases = _validated_batch(body, limit)
-    check_count(len(cases), limit)
-    return _fast_batch(cases, "cases.")
-
-
-def _validated_batch(body: bytes, limit: int) -> list[Any]:
-    """The cases of a batch body msgspec refused: counted (413) before any is validated,
-    then validated one by one (a million bad cases cost a 413, not a million errors)."""
-    items, errors = batch_items(body)
-    if isinstance(items, list):
-        check_count(len(items), limit)
-        cases, case_errors = validate_items(_CASE, items, "cases")
-        # The cases' errors first, then those of the body's other members.
-        errors = case_errors + errors
-        if not errors:
-            return cases
-    elif items is not None:  # "cases" is not an array: the models word it
-        errors = model_errors(_BATCH, b'{"cases":' + bytes(items) + b"}") + errors
-    raise from_validation_errors(errors)
-
-
-def batch_from_csv(body: bytes, limit: int) -> CaseBatch:
-    """A CSV body (one case per row, dotted column names) to the domain's batch."""
-    rows = csv_rows(body, limit)
-    check_count(len(rows), limit)
-    try:
-        cases = msgspec.convert(rows, _CASE_LIST)
-    except msgspec.ValidationError:
-        cases = validated(_CASE, rows, "cases", python=True)
-    return _fast_batch(cases, "cases.")
+    return _batch_of([validated_json(CASE_VALIDATOR, body)], "")
 
 
 def batch_from_cases(cases: Sequence[Case], prefix: str = "cases.") -> CaseBatch:
     """Validated case models to the domain's batch."""
-    return build_batch(_from_objects(cases, prefix))
+    return build_batch(merged_cases(cases, prefix))
 
 
 def batch_from_stored(case: dict[str, Any]) -> CaseBatch:
     """A stored case (a job's request, as :func:`resolved_case` wrote it, or an earlier
     release did) to the domain's batch of one, validated again."""
-    return batch_from_cases([_validated(_CASE_ADAPTER.validate_python, case)], prefix="")
+    return batch_from_cases([_validated(CASE_ADAPTER.validate_python, case)], prefix="")
 
 
 def resolved_case(case: Case) -> dict[str, Any]:
     """The case with its preset applied, as a nested object of domain leaves (the rail as
-    vertical + lateral modes): what a job stores, so that it never depends on a preset's
-    later values."""
-    return _from_objects([case], "").case(0)
+    vertical + lateral modes, the angle of attack estimated from any curve geometry): what a
+    job stores, so that it never depends on a preset's later values."""
+    return merged_cases([case], "").case(0, curving=False)
 
 
 def _csv_value(column: str, text: str) -> Any:
-    if column == "preset" or column in LABEL_LEAVES:
+    if column in TEXT_COLUMNS:
         return text
     try:
         return float(text)
@@ -471,7 +471,16 @@ MAX_CSV_COLUMNS = 4 * (len(LEAVES) + 1)
 MAX_CSV_CELL = 256
 
 
-def csv_rows(body: bytes, limit: int | None = None) -> list[dict[str, Any]]:
+@dataclass(frozen=True)
+class CsvRows:
+    """The rows of a CSV body as nested case objects, and the line each is on (the header
+    is line 1)."""
+
+    rows: list[dict[str, Any]]
+    lines: list[int]
+
+
+def csv_rows(body: bytes, limit: int | None = None) -> CsvRows:
     """One nested case object per row; dotted column names (``wheel.mass``); an empty cell
     is absent, and so is a column without a name (a trailing comma).
 
@@ -501,8 +510,8 @@ def csv_rows(body: bytes, limit: int | None = None) -> list[dict[str, Any]]:
         ) from None
 
 
-#: The columns a CSV body may have: the preset and every leaf of a case.
-CSV_COLUMNS = frozenset({"preset", *LEAVES})
+#: The columns a CSV body may have: the id, the preset and every leaf of a case.
+CSV_COLUMNS = frozenset({"id", "preset", *LEAVES})
 
 
 def _header(reader: Any) -> list[str]:
@@ -529,12 +538,14 @@ def _header(reader: Any) -> list[str]:
     return header
 
 
-def _rows(reader: Any, limit: int | None) -> list[dict[str, Any]]:
+def _rows(reader: Any, limit: int | None) -> CsvRows:
     header = _header(reader)
     paths = [column.split(".") for column in header]
     rows: list[dict[str, Any]] = []
+    lines: list[int] = []
     blank = 0
-    for line, row in enumerate(reader, start=2):
+    for row in reader:
+        line = reader.line_num  # a quoted cell may hold a line break: the reader counts them
         if not any(cell.strip() for cell in row):
             blank += 1
             if limit is not None and blank > limit:
@@ -560,4 +571,11 @@ def _rows(reader: Any, limit: int | None) -> list[dict[str, Any]]:
                 node = node.setdefault(head, {})
             node[path[-1]] = _csv_value(column, cell)
         rows.append(nested)
-    return rows
+        lines.append(line)
+    return CsvRows(rows, lines)
+
+
+def input_columns(curving: bool) -> tuple[str, ...]:
+    """The leaves of a resolved case, as CSV columns of its inputs: the domain's, then the
+    curve geometry where a case gives it."""
+    return DOMAIN_LEAVES + CURVING if curving else DOMAIN_LEAVES

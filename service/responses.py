@@ -7,6 +7,7 @@ Formatting only: every number comes from :mod:`domain.prediction` or
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from operator import attrgetter
 from typing import Any
 
@@ -70,16 +71,24 @@ def require_computed(result: SquealPrediction | StabilityAnalysis, prefix: str) 
     compute, with the reason: an answer with a non-finite number where the schema promises
     one, or a prediction for a structure that does not vibrate, is never sent."""
     codes = result.unpredictable()
-    failed = np.flatnonzero(codes != Unpredictable.NONE).tolist()
+    failed = np.flatnonzero(codes != Unpredictable.NONE).tolist()[:MAX_REPORTED_ERRORS]
     if not failed:
         return
-    errors = []
-    for i in failed[:MAX_REPORTED_ERRORS]:
-        kind, message = _UNPREDICTABLE[Unpredictable(int(codes.flat[i]))]
-        errors.append(
-            {"field": f"{prefix}{i}" if prefix else "(body)", "message": message, "type": kind}
-        )
+    fields = [f"{prefix}{i}" if prefix else "(body)" for i in failed]
+    errors = unpredictable_errors(codes, failed, fields)
     raise ProblemError(422, f"{errors[0]['field']}: {errors[0]['message']}.", errors)
+
+
+def unpredictable_errors(
+    codes: np.ndarray[Any, Any], failed: list[int], fields: list[str]
+) -> list[dict[str, str]]:
+    """The error of each case ``failed`` (positions in ``codes``) that the model could not
+    compute, named ``fields``: why, in words and as a code."""
+    errors = []
+    for i, field in zip(failed, fields, strict=True):
+        kind, message = _UNPREDICTABLE[Unpredictable(int(codes.flat[i]))]
+        errors.append({"field": field, "message": message, "type": kind})
+    return errors
 
 
 def _nullable(a: np.ndarray[Any, Any]) -> list[float | None]:
@@ -90,7 +99,7 @@ def _labels(codes: np.ndarray[Any, Any], table: dict[int, str]) -> list[str]:
     return [table[c] for c in codes.tolist()]
 
 
-_PredictionStruct = struct_for(Prediction)
+_PredictionStruct = struct_for(Prediction, omit_defaults=True)
 _Creep = struct_for(CreepState)
 _ClosedForm = struct_for(ClosedForm)
 _Scope = struct_for(Scope)
@@ -111,9 +120,15 @@ def _warnings(flags: int) -> list[Any]:
     return found
 
 
-def prediction_records(p: SquealPrediction) -> list[Any]:
+def prediction_records(
+    p: SquealPrediction,
+    ids: Sequence[str | None] | None = None,
+    inputs: Sequence[dict[str, Any]] | None = None,
+) -> list[Any]:
     """One /predict record per case, in batch order, as structs that encode to the
-    :class:`service.schemas.Prediction` JSON (field for field)."""
+    :class:`service.schemas.Prediction` JSON (field for field); each with its case's id and
+    inputs where given (an absent one is left out of the JSON)."""
+    n = p.squeal.size
     columns = zip(
         p.squeal.tolist(),
         _nullable(p.spl),
@@ -138,11 +153,15 @@ def prediction_records(p: SquealPrediction) -> list[Any]:
         _nullable(p.non_proportionality),
         p.reverse_sliding_limit.tolist(),
         p.warnings.tolist(),
+        ids if ids is not None else [None] * n,
+        inputs if inputs is not None else [None] * n,
         strict=True,
     )
     P, C, S, F = _PredictionStruct, _Creep, _Scope, _ClosedForm
     return [
         P(
+            id=case_id,
+            inputs=given,
             squeal=sq,
             spl=spl,
             velocity_amplitude=A,
@@ -194,6 +213,8 @@ def prediction_records(p: SquealPrediction) -> list[Any]:
             fnp,
             lim,
             w,
+            case_id,
+            given,
         ) in columns
     ]
 
@@ -206,9 +227,16 @@ def encode(content: Any) -> bytes:
     return _ENCODER.encode(content)
 
 
+#: Fields of a record that are not result columns: the id and the inputs have columns of
+#: their own, before the results.
+_NOT_RESULTS = frozenset({"id", "inputs"})
+
+
 def _csv_columns(model: type[BaseModel], prefix: str = "") -> list[str]:
     out: list[str] = []
     for name, info in model.model_fields.items():
+        if name in _NOT_RESULTS:
+            continue
         sub = info.annotation
         if isinstance(sub, type) and issubclass(sub, BaseModel):
             out += _csv_columns(sub, f"{name}.")
@@ -226,34 +254,85 @@ if CSV_COLUMNS[-1] != "scope.warnings":
     raise ImportError("records_csv writes the scope warnings as the last column")
 
 
-def records_csv(records: list[Any]) -> bytes:
+def records_csv(
+    records: Sequence[Any | None],
+    ids: Sequence[str | None] | None = None,
+    inputs: Sequence[dict[str, Any] | None] | None = None,
+    input_columns: Sequence[str] = (),
+    errors: Sequence[str | None] | None = None,
+) -> bytes:
     """Flatten records to CSV with dotted columns: booleans as true/false, absent numbers as
     empty cells, numbers as Python writes them (as the csv module would), the warnings as
     ';'-joined codes.
 
-    Column by column rather than through the csv module: no cell needs quoting (numbers,
-    labels and codes hold no comma, quote or newline), and one pass per column is about
-    twice as fast as the module's row writer.
+    With ``ids``, an ``id`` column first; with ``inputs``, the columns ``input_columns`` of
+    each case's inputs next (as ``inputs.wheel.mass``); with ``errors``, an ``error`` column
+    last, holding a failed row's problem detail (its record is None and its result cells are
+    empty). Texts are quoted where they need it (RFC 4180).
+
+    Column by column rather than through the csv module: no number, label or code needs
+    quoting, and one pass per column is about twice as fast as the module's row writer.
     """
-    columns = [
-        [
-            "" if v is None else "true" if v is True else "false" if v is False else str(v)
-            for v in map(get, records)
-        ]
-        for get in _GETTERS
-    ]
+    header: list[str] = []
+    columns: list[list[str]] = []
+    if ids is not None:
+        header.append("id")
+        columns.append([_text_cell(v) for v in ids])
+    if inputs is not None:
+        for path in input_columns:
+            keys = path.split(".")
+            header.append(f"inputs.{path}")
+            columns.append([_cell(_leaf(given, keys)) for given in inputs])
+    header += CSV_COLUMNS
+    whole = None not in records
+    for get in _GETTERS:
+        values = map(get, records) if whole else (None if r is None else get(r) for r in records)
+        columns.append(
+            [
+                "" if v is None else "true" if v is True else "false" if v is False else str(v)
+                for v in values
+            ]
+        )
     # The warning lists are shared between records of the same flags: join each once.
     joined: dict[int, str] = {}
     codes = []
     for record in records:
+        if record is None:
+            codes.append("")
+            continue
         warnings = record.scope.warnings
         text = joined.get(id(warnings))
         if text is None:
             text = joined[id(warnings)] = ";".join(w.code for w in warnings)
         codes.append(text)
     columns.append(codes)
-    lines = [",".join(CSV_COLUMNS), *map(",".join, zip(*columns, strict=True))]
+    if errors is not None:
+        header.append("error")
+        columns.append([_text_cell(e) for e in errors])
+    lines = [",".join(header), *map(",".join, zip(*columns, strict=True))]
     return ("\n".join(lines) + "\n").encode()
+
+
+def _cell(v: Any) -> str:
+    return "" if v is None else "true" if v is True else "false" if v is False else str(v)
+
+
+def _text_cell(text: str | None) -> str:
+    """A text cell, quoted where it holds a comma, a quote or a line break."""
+    if text is None:
+        return ""
+    if any(c in text for c in ',"\r\n'):
+        return '"' + text.replace('"', '""') + '"'
+    return text
+
+
+def _leaf(nested: dict[str, Any] | None, keys: list[str]) -> Any:
+    node: Any = nested
+    for key in keys:
+        if not isinstance(node, dict):
+            return None
+        node = node.get(key)
+    return node if not isinstance(node, dict) else None
 
 
 def _finite(x: Any) -> float | None:

@@ -15,12 +15,17 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_valida
 
 from domain.batch import CASE_LAYOUT, DEFAULTED_FIELDS, WheelPosition
 from domain.coupling import CouplingEffect, Regime
+from domain.curving import kinematic_angle_of_attack
 from domain.prediction import AmplitudeSource, AmplitudeStatus, ScopeWarning
 from service.jobs.status import JobStatus
 
 _PI_2 = math.pi / 2
 #: Largest angle of attack a case may give [rad] (about 5.7°; curving gives a few mrad).
 MAX_ANGLE_OF_ATTACK = 0.1
+#: Smallest curve radius a case may give [m] (tramway depot curves reach about 15 m).
+MIN_CURVE_RADIUS = 10.0
+#: Longest case id [characters].
+MAX_ID_LENGTH = 128
 
 
 def labels(codes: type[IntEnum] | type[IntFlag]) -> dict[int, str]:
@@ -129,6 +134,13 @@ def _complete_case() -> dict[str, Any]:
         node = sections.setdefault(section, {"type": "object", "required": [], "properties": {}})
         node["required"].append(leaf)
         node["properties"][leaf] = {"type": "string" if leaf == "position" else "number"}
+    # The angle of attack, or the curve geometry it is estimated from.
+    operation = sections["operation"]
+    operation["required"].remove("angle_of_attack")
+    operation["anyOf"] = [
+        _given("angle_of_attack", "number"),
+        {"allOf": [_given("curve_radius", "number"), _given("wheelbase", "number")]},
+    ]
     sections["rail"] = {
         "anyOf": [
             _RAIL_MODE,
@@ -269,8 +281,21 @@ class Creep(_Input):
     )
 
 
+#: Operation's curving rule (Operation._one_curving_form) in JSON Schema: the curve radius
+#: and the wheelbase together or not at all, and never with an angle of attack.
+_ONE_CURVING_FORM: dict[str, Any] = {
+    "allOf": [
+        {"not": {"allOf": [_given(a, "number"), {"not": _given(b, "number")}]}}
+        for a, b in (("curve_radius", "wheelbase"), ("wheelbase", "curve_radius"))
+    ]
+    + [{"not": {"allOf": [_given("angle_of_attack", "number"), _given("curve_radius", "number")]}}]
+}
+
+
 class Operation(_Input):
-    """Curving condition."""
+    """Curving condition: the angle of attack, or the curve geometry it is estimated from."""
+
+    model_config = ConfigDict(json_schema_extra=_ONE_CURVING_FORM)
 
     angle_of_attack: float | None = _angle(
         "Angle of attack θ_A",
@@ -279,6 +304,48 @@ class Operation(_Input):
         le=MAX_ANGLE_OF_ATTACK,
     )
     rolling_speed: float | None = _quantity("Rolling speed V_0", "m/s", ge=0.1, le=150)
+    curve_radius: float | None = _quantity(
+        "Curve radius R",
+        "m",
+        ge=MIN_CURVE_RADIUS,
+        le=1e5,
+        note=" With operation.wheelbase, instead of angle_of_attack: the leading wheelset's "
+        "angle of attack is then estimated as wheelbase / (2 · curve_radius), the first-order "
+        "kinematic estimate for a rigid bogie whose leading axle runs in flange contact "
+        "(docs/MODEL.md §9); a measured angle of attack replaces it. It replaces a preset's "
+        "angle of attack.",
+    )
+    wheelbase: float | None = _quantity(
+        "Bogie wheelbase b (distance between its axles)",
+        "m",
+        ge=0.5,
+        le=20,
+        note=" With operation.curve_radius, instead of angle_of_attack.",
+    )
+
+    @model_validator(mode="after")
+    def _one_curving_form(self) -> Operation:
+        radius, base = self.curve_radius, self.wheelbase
+        if (radius is None) != (base is None):
+            raise ValueError(
+                "operation.curve_radius and operation.wheelbase go together: give both, or "
+                "operation.angle_of_attack"
+            )
+        if radius is None or base is None:
+            return self
+        if self.angle_of_attack is not None:
+            raise ValueError(
+                "give operation.angle_of_attack or operation.curve_radius with "
+                "operation.wheelbase, not both"
+            )
+        angle = kinematic_angle_of_attack(base, radius)
+        if angle > MAX_ANGLE_OF_ATTACK:
+            raise ValueError(
+                f"operation.wheelbase / (2 · operation.curve_radius) = {base:g} m / "
+                f"(2 · {radius:g} m) = {angle:.3g} rad, above the largest angle of attack, "
+                f"{MAX_ANGLE_OF_ATTACK:g} rad"
+            )
+        return self
 
 
 class Acoustics(_Input):
@@ -296,6 +363,12 @@ class Case(_Input):
 
     model_config = ConfigDict(json_schema_extra=_CASE_FORMS)
 
+    id: str | None = Field(
+        default=None,
+        max_length=MAX_ID_LENGTH,
+        description=f"The caller's own id of the case (a curve's id in an asset system), at "
+        f"most {MAX_ID_LENGTH} characters: echoed as the first field of its result.",
+    )
     preset: str | None = Field(default=None, description="Built-in parameter set to start from.")
     wheel: Wheel | None = None
     rail: Rail | None = None
@@ -392,6 +465,9 @@ class Scope(_Output):
 
 
 class Prediction(_Output):
+    id: str | None = Field(
+        default=None, description="The case's id, where the case gives one (absent otherwise)."
+    )
     squeal: bool = Field(
         description="The steady sliding state is unstable: the fastest exponent of (1)–(6) "
         "linearised exactly at the operating point grows (docs/MODEL.md §4a)."
@@ -432,10 +508,12 @@ class Prediction(_Output):
     )
     creep: CreepState
     scope: Scope
-
-
-class BatchResponse(_Output):
-    results: list[Prediction]
+    inputs: dict[str, Any] | None = Field(
+        default=None,
+        description="With ?include=inputs: the case it was computed from, fully resolved (the "
+        "preset merged, the rail as vertical and lateral modes, the angle of attack filled in "
+        "from any curve geometry), in the case's own layout and units (absent otherwise).",
+    )
 
 
 class UncoupledFrequencies(_Output):
@@ -553,6 +631,20 @@ class Problem(_Output):
     )
 
 
+class RowError(_Output):
+    """A batch row that could not be answered (?on_error=report), in its place."""
+
+    id: str | None = Field(default=None, description="The case's id, where it gives one.")
+    error: Problem = Field(description="Why: the problem the row alone would have been.")
+
+
+class BatchResponse(_Output):
+    results: list[Prediction | RowError] = Field(
+        description="One per case, in order; with ?on_error=report a row that failed is a "
+        "RowError in its place."
+    )
+
+
 class History(_Output):
     time: list[float] = Field(description="[s]")
     wheel_displacement: list[float] = Field(description="y_w [m]")
@@ -608,6 +700,9 @@ class JobProblem(_Output):
 
 class Job(_Output):
     id: str
+    case_id: str | None = Field(
+        default=None, description="The id the case of the request gave, if any."
+    )
     status: JobStatus
     progress: float = Field(description="Completed fraction, 0..1.")
     created_at: str

@@ -72,7 +72,11 @@ def prepare(body: bytes) -> dict[str, Any]:
                 f"most {longest:.3g} s",
             )
         )
-    return {"case": resolved, "simulation": {**settings.model_dump(), "sample_rate": rate}}
+    return {
+        "case": resolved,
+        "case_id": case.id,
+        "simulation": {**settings.model_dump(), "sample_rate": rate},
+    }
 
 
 def request_case(request: dict[str, Any]) -> CaseBatch:

@@ -62,27 +62,34 @@ def _translate(annotation: Any, metadata: list[Any]) -> Any:
         return _translate(members[0], metadata) | None
     if origin is list:
         return list[_translate(get_args(annotation)[0], [])]  # type: ignore[misc]
+    if origin is dict:
+        return dict[str, Any]
     if origin is Literal:
         return annotation
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
         return struct_for(annotation)
     if annotation is float:
         return Annotated[float, _meta(metadata)]
-    if isinstance(annotation, type) and issubclass(annotation, (str, bool, int)):
+    if annotation is str:
+        longest = [m.max_length for m in metadata if isinstance(m, annotated_types.MaxLen)]
+        return Annotated[str, msgspec.Meta(max_length=longest[0])] if longest else str
+    if isinstance(annotation, type) and issubclass(annotation, (bool, int)):
         return annotation
     raise TypeError(f"no msgspec translation for {annotation!r}")
 
 
-_BUILT: dict[type, Any] = {}
+_BUILT: dict[tuple[type, bool], Any] = {}
 
 
-def struct_for(model: type[BaseModel]) -> Any:
-    """The msgspec struct type of a pydantic model, unknown fields forbidden.
+def struct_for(model: type[BaseModel], omit_defaults: bool = False) -> Any:
+    """The msgspec struct type of a pydantic model, unknown fields forbidden;
+    ``omit_defaults`` leaves a field at its default out of the encoded JSON.
 
     gc=False: the structs hold numbers, strings and other structs only, so they cannot form
     reference cycles, and ten thousand of them then cost the cyclic collector nothing.
     """
-    if model not in _BUILT:
+    key = (model, omit_defaults)
+    if key not in _BUILT:
         fields: list[tuple[Any, ...]] = []
         for name, info in model.model_fields.items():
             kind = _translate(info.annotation, info.metadata)
@@ -90,12 +97,13 @@ def struct_for(model: type[BaseModel]) -> Any:
                 fields.append((name, kind))
             else:
                 fields.append((name, kind, info.default))
-        _BUILT[model] = msgspec.defstruct(
+        _BUILT[key] = msgspec.defstruct(
             f"Fast{model.__name__}",
             fields,
             namespace=_post_init(model),
             forbid_unknown_fields=True,
             kw_only=True,
             gc=False,
+            omit_defaults=omit_defaults,
         )
-    return _BUILT[model]
+    return _BUILT[key]

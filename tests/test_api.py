@@ -359,7 +359,10 @@ async def test_other_bad_requests(client: httpx.AsyncClient) -> None:
     r = await client.post(
         "/predict/batch", content="wheel.mass\nheavy\n", headers={"content-type": "text/csv"}
     )
-    assert r.status_code == 422 and r.json()["errors"][0]["field"] == "cases.0.wheel.mass"
+    # A CSV body's errors name the line (the header is line 1) and the column.
+    error = r.json()["errors"][0]
+    assert r.status_code == 422 and (error["line"], error["column"]) == ("2", "wheel.mass")
+    assert r.json()["detail"].startswith("CSV line 2, column wheel.mass: ")
     r = await client.get("/predict")
     assert r.status_code == 405 and r.headers["content-type"] == "application/problem+json"
     r = await client.get("/nowhere")

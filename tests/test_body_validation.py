@@ -14,7 +14,9 @@ from typing import Any
 
 import pytest
 
+from domain.batch import CaseBatch
 from service import case_input, simulation_request
+from service.batch_rows import read_batch
 from service.body_validation import MAX_NON_FINITE_LITERALS, members_per_item
 from service.problems import MAX_REPORTED_ERRORS, ProblemError
 from service.schemas import Case
@@ -27,6 +29,14 @@ _BAD_CASE = (
     b'{"preset":"meehan2020","wheel":{"mass":-1,"damping":-1,"stiffness":-1},'
     b'"contact":{"stiffness":-1,"normal_load":-1}}'
 )
+
+
+def _batch_from_json(body: bytes, limit: int) -> CaseBatch | None:
+    return read_batch(body, False, limit, False).batch
+
+
+def _batch_from_csv(body: bytes, limit: int) -> CaseBatch | None:
+    return read_batch(body, True, limit, False).batch
 
 
 def _refusal(decode: Callable[..., Any], *args: Any) -> tuple[ProblemError, int]:
@@ -67,14 +77,14 @@ def test_a_million_members_cost_constant_memory(body: bytes, decode: str) -> Non
 @pytest.mark.parametrize("item", [b"1", b"{}"], ids=["numbers", "empty-cases"])
 def test_a_batch_of_a_million_items_is_refused_before_it_is_decoded(item: bytes) -> None:
     body = b'{"cases":[' + b",".join([item] * MANY) + b"]}"
-    problem, peak = _refusal(case_input.batch_from_json, body, LIMIT)
+    problem, peak = _refusal(_batch_from_json, body, LIMIT)
     assert problem.status == 413
     assert peak < 64 * 1024
 
 
 def test_a_batch_just_over_the_limit_is_counted_before_it_is_validated() -> None:
     body = b'{"cases":[' + b",".join([b"1"] * (LIMIT + 1)) + b"]}"
-    problem, _ = _refusal(case_input.batch_from_json, body, LIMIT)
+    problem, _ = _refusal(_batch_from_json, body, LIMIT)
     assert problem.status == 413 and f"{LIMIT + 1} cases" in problem.detail
 
 
@@ -92,7 +102,7 @@ def test_a_case_written_out_in_full_is_within_the_member_bound() -> None:
 
 def test_validation_stops_at_the_reported_errors() -> None:
     body = b'{"cases":[' + b",".join([_BAD_CASE] * LIMIT) + b"]}"
-    problem, peak = _refusal(case_input.batch_from_json, body, LIMIT)
+    problem, peak = _refusal(_batch_from_json, body, LIMIT)
     assert problem.status == 422
     errors = problem.errors or []
     assert len(errors) == MAX_REPORTED_ERRORS
@@ -105,11 +115,11 @@ def test_validation_stops_at_the_reported_errors() -> None:
 
 def test_a_batch_reports_its_cases_and_its_other_members() -> None:
     with pytest.raises(ProblemError) as caught:
-        case_input.batch_from_json(b'{"cases":[{"wheel":{"mass":-1}}],"x":1}', LIMIT)
+        _batch_from_json(b'{"cases":[{"wheel":{"mass":-1}}],"x":1}', LIMIT)
     fields = [e["field"] for e in caught.value.errors or []]
     assert fields == ["cases.0.wheel.mass", "x"]
     with pytest.raises(ProblemError) as caught:
-        case_input.batch_from_json(b'{"cases":{}}', LIMIT)
+        _batch_from_json(b'{"cases":{}}', LIMIT)
     assert (caught.value.errors or [])[0]["message"] == "Input should be a valid array"
 
 
@@ -138,7 +148,7 @@ def test_non_finite_literals_are_named_by_their_field(literal: bytes) -> None:
     # Not JSON, but pydantic reads them: the caller learns the field, not a byte offset.
     body = b'{"cases":[{"preset":"meehan2020"},{"preset":"meehan2020","wheel":{"mass":%s}}]}'
     with pytest.raises(ProblemError) as caught:
-        case_input.batch_from_json(body % literal, LIMIT)
+        _batch_from_json(body % literal, LIMIT)
     assert caught.value.status == 422
     [error] = caught.value.errors or []
     assert error["field"] == "cases.1.wheel.mass"
@@ -148,7 +158,7 @@ def test_non_finite_literals_are_named_by_their_field(literal: bytes) -> None:
 def test_non_finite_literals_are_bounded() -> None:
     many = b",".join(b'{"preset":"meehan2020","wheel":{"mass":NaN}}' for _ in range(20))
     with pytest.raises(ProblemError) as caught:
-        case_input.batch_from_json(b'{"cases":[' + many + b"]}", LIMIT)
+        _batch_from_json(b'{"cases":[' + many + b"]}", LIMIT)
     assert caught.value.status == 400
     assert f"more than {MAX_NON_FINITE_LITERALS} NaN" in caught.value.detail
 
@@ -156,29 +166,29 @@ def test_non_finite_literals_are_bounded() -> None:
 def test_csv_columns_are_checked_at_the_header() -> None:
     rows = b"\n".join([b"meehan2020," + b",".join([b"x"] * 100)] * LIMIT)
     header = b"preset," + b",".join(b"wheel.x%d" % i for i in range(100))
-    problem, _ = _refusal(case_input.batch_from_csv, header + b"\n" + rows, LIMIT)
+    problem, _ = _refusal(_batch_from_csv, header + b"\n" + rows, LIMIT)
     assert problem.status == 422 and "'wheel.x0' is not a case field" in problem.detail
     assert len(problem.errors or []) == MAX_REPORTED_ERRORS
     with pytest.raises(ProblemError) as caught:
-        case_input.batch_from_csv(b"preset,wheel.mass,wheel.mass\nmeehan2020,70,71\n", LIMIT)
+        _batch_from_csv(b"preset,wheel.mass,wheel.mass\nmeehan2020,70,71\n", LIMIT)
     assert caught.value.status == 400 and "'wheel.mass' comes twice" in caught.value.detail
 
 
 def test_csv_rows_are_counted_as_they_are_read() -> None:
     body = b"preset\n" + b"meehan2020\n" * (20 * LIMIT)
-    problem, peak = _refusal(case_input.batch_from_csv, body, LIMIT)
+    problem, peak = _refusal(_batch_from_csv, body, LIMIT)
     assert problem.status == 413
     # The first 10,000 rows, about 1 KB each as nested dicts; all 200,000 would be 20 times it.
     assert peak < 30 * 1024 * 1024
-    problem, _ = _refusal(case_input.batch_from_csv, b"preset\n" + b"\n" * (2 * LIMIT), LIMIT)
+    problem, _ = _refusal(_batch_from_csv, b"preset\n" + b"\n" * (2 * LIMIT), LIMIT)
     assert problem.status == 400 and "blank lines" in problem.detail
 
 
 def test_a_trailing_comma_is_a_column_without_a_name() -> None:
     # Spreadsheets write them; a nameless column may only be empty.
     for body in (b"preset,\nmeehan2020,\n", b"preset,wheel.mass,\r\nmeehan2020,74,\r\n"):
-        batch = case_input.batch_from_csv(body, LIMIT)
+        batch = _batch_from_csv(body, LIMIT)
         assert batch.wheel_mass.size == 1
     with pytest.raises(ProblemError) as caught:
-        case_input.batch_from_csv(b"preset,\nmeehan2020,74\n", LIMIT)
+        _batch_from_csv(b"preset,\nmeehan2020,74\n", LIMIT)
     assert caught.value.status == 422 and "without a name holds '74'" in caught.value.detail

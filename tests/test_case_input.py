@@ -23,6 +23,7 @@ from pydantic import ValidationError
 from domain.batch import CaseBatch
 from domain.parameters import PRESETS
 from service import case_input
+from service.batch_rows import on_lines, read_batch
 from service.problems import ProblemError, from_validation_errors
 from service.schemas import BatchRequest, Case
 from service.struct_models import struct_for
@@ -55,6 +56,14 @@ VALID: dict[str, Any] = {
     "acoustics.spl_offset": (100.0, 140.0),
 }
 INVALID = [-1.0, 0.0, "74.5", True, None, 2.0, [1], {"x": 1}, 10**400]
+
+
+def _batch_from_json(body: bytes, limit: int) -> CaseBatch | None:
+    return read_batch(body, False, limit, False).batch
+
+
+def _batch_from_csv(body: bytes, limit: int) -> CaseBatch | None:
+    return read_batch(body, True, limit, False).batch
 
 
 def _set(case: dict[str, Any], path: str, value: Any) -> None:
@@ -229,7 +238,7 @@ def test_json_batches_agree_with_the_schema_path(monkeypatch: pytest.MonkeyPatch
         items = [random_case(rng) for _ in range(rng.integers(1, 5))]
         body = json.dumps({"cases": items}).encode()  # json writes 10**400 as a literal
         before = calls.count
-        service = _outcome(case_input.batch_from_json, body, LIMIT)
+        service = _outcome(_batch_from_json, body, LIMIT)
         compared += calls.fast(before, service)
         schema = _outcome(_pydantic_batch, body)
         _agree(service, schema)
@@ -284,14 +293,16 @@ def test_csv_batches_agree_with_the_schema_path(monkeypatch: pytest.MonkeyPatch)
         rows = [_flat(random_case(rng)) for _ in range(rng.integers(1, 5))]
         body = _csv(rows)
         before = calls.count
-        service = _outcome(case_input.batch_from_csv, body, LIMIT)
+        service = _outcome(_batch_from_csv, body, LIMIT)
         compared += calls.fast(before, service)
         try:
             parsed = case_input.csv_rows(body)
         except ProblemError as exc:
             schema: CaseBatch | ProblemError = exc
         else:
-            schema = _outcome(_pydantic_batch, {"cases": parsed})
+            schema = _outcome(_pydantic_batch, {"cases": parsed.rows})
+            if isinstance(schema, ProblemError):  # named by CSV line and column
+                schema = on_lines(schema, parsed.lines)
         _agree(service, schema)
     assert compared >= 100  # 117 of 200
 
@@ -305,7 +316,7 @@ def test_the_common_bodies_take_the_fast_decoder() -> None:
     ):
         body = orjson.dumps({"cases": items})
         msgspec.json.decode(body, type=struct_for(BatchRequest))  # raises if it declines
-        _equal(case_input.batch_from_json(body, LIMIT), _pydantic_batch({"cases": items}))
+        _equal(_batch_from_json(body, LIMIT), _pydantic_batch({"cases": items}))
 
 
 def test_presets_resolve_to_the_domain_parameter_sets() -> None:
@@ -349,9 +360,10 @@ def test_csv_numbers_that_are_not_finite_are_refused(cell: str, preset: str) -> 
     # Python reads these cells as floats; the decoders refuse them before any preset is
     # looked up or any field is found missing, and the schema words the problem.
     body = f"preset,wheel.mass\n{preset},{cell}\n".encode()
-    problem = _outcome(case_input.batch_from_csv, body, LIMIT)
+    problem = _outcome(_batch_from_csv, body, LIMIT)
     assert isinstance(problem, ProblemError) and problem.status == 422
-    assert [e["field"] for e in problem.errors or []] == ["cases.0.wheel.mass"]
+    # A CSV row is named by its line (the header is line 1) and its column.
+    assert [(e["line"], e["column"]) for e in problem.errors or []] == [("2", "wheel.mass")]
 
 
 def test_stored_cases_of_either_rail_form_run() -> None:
@@ -370,11 +382,11 @@ def test_csv_bodies_past_the_limits_are_refused_at_once() -> None:
 
     wide = ("preset," + ",".join(f"x{i}" for i in range(1_000_000)) + "\nmeehan2020\n").encode()
     started = clock.perf_counter()
-    problem = _outcome(case_input.batch_from_csv, wide, LIMIT)
+    problem = _outcome(_batch_from_csv, wide, LIMIT)
     assert isinstance(problem, ProblemError) and problem.status == 400
     assert "1,000,001 columns" in problem.detail
     assert clock.perf_counter() - started < 0.1  # the header is counted, not parsed
     long_cell = b"preset,wheel.mass\nmeehan2020," + b"1" * 10_000 + b"\n"
-    problem = _outcome(case_input.batch_from_csv, long_cell, LIMIT)
+    problem = _outcome(_batch_from_csv, long_cell, LIMIT)
     assert isinstance(problem, ProblemError) and problem.status == 400
     assert "CSV line 2" in problem.detail and "256 characters" in problem.detail

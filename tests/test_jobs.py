@@ -141,10 +141,11 @@ def clean_run(preset: dict[str, Any], duration: float) -> float:
 
 def test_submit_poll_result(server: Server) -> None:
     with server.client() as c:
-        job = submit(c, SHORT)
+        job = submit(c, {**SHORT, "id": "curve-9"})
         assert job["status"] == "queued" and job["result"] is None
         done = wait(c, job["id"], ("succeeded", "failed"))
         assert done["status"] == "succeeded", done["error"]
+        assert job["case_id"] == done["case_id"] == "curve-9"  # the case's id, echoed
         result = done["result"]
         # Source: Meehan (2020) §3.1, Fig. 6a: 1102 Hz; tolerance 1 Hz.
         assert result["frequency"] == pytest.approx(1102, abs=1.0)

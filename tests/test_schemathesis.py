@@ -39,6 +39,20 @@ JUSTIFIED = (
         )
         for operation in ("POST /predict", "POST /predict/batch", "POST /stability")
     ),
+    # Curve geometry whose estimated angle of attack, wheelbase / (2 · curve_radius), is
+    # beyond the angle's bound (a ratio of two fields).
+    *(
+        (operation, "ST202", re.compile(r"above the largest angle of attack"))
+        for operation in (
+            "POST /predict",
+            "POST /predict/batch",
+            "POST /stability",
+            "POST /simulate",
+        )
+    ),
+    # ?on_error=report answers 200 for a batch whose cases break the schema: each bad case is
+    # reported in its place (issue 10's partial results).
+    ("POST /predict/batch", "ST201", re.compile(r"on_error=report")),
     # A CSV body is a string to the schema; its header names the fields.
     ("POST /predict/batch", "ST202", re.compile(r"Content-Type: text/csv")),
     # DELETE /simulate/{id} cancels a job; the job stays, cancelled, until it expires.

@@ -48,7 +48,13 @@ def job_model(job: Job, history: bool = True) -> JobModel:
     retention = get_settings().job_retention
     expires = None if job.finished_at is None else iso(job.finished_at + retention)
     return JobModel.model_validate(
-        {**_times(job), "result": result, "error": job.error, "expires_at": expires}
+        {
+            **_times(job),
+            "case_id": job.request.get("case_id"),
+            "result": result,
+            "error": job.error,
+            "expires_at": expires,
+        }
     )
 
 
