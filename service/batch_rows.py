@@ -65,6 +65,8 @@ class CaseRows:
         failed = np.flatnonzero(codes != Unpredictable.NONE).tolist()
         if not failed:
             return self, False
+        if not report:  # the first MAX_REPORTED_ERRORS, as every problem of many rows
+            failed = failed[:MAX_REPORTED_ERRORS]
         errors = unpredictable_errors(codes, failed, [f"{PREFIX}{self.rows[j]}" for j in failed])
         if not report:
             first = errors[0]
@@ -74,7 +76,8 @@ class CaseRows:
         for j, error in zip(failed, errors, strict=True):
             problem = ProblemError(422, f"{error['field']}: {error['message']}.", [error])
             bad[self.rows[j]] = _row_problem(problem, self.lines)
-        keep = [j for j in range(len(self.rows)) if j not in set(failed)]
+        dropped = set(failed)
+        keep = [j for j in range(len(self.rows)) if j not in dropped]
         return self._keeping(keep, bad), True
 
     def _keeping(self, keep: list[int], errors: dict[int, dict[str, Any]]) -> CaseRows:
@@ -232,8 +235,8 @@ def _row_problem(problem: ProblemError, lines: list[int] | None) -> dict[str, An
 
 
 def on_lines(problem: ProblemError, lines: list[int]) -> ProblemError:
-    """A problem of CSV rows, each error named by its line (the header is line 1) and its
-    column instead of the row's position in the batch."""
+    """A problem of CSV rows, each error named also by its line (the header is line 1) and
+    its column, and the detail by the first error's line and column."""
     if not problem.errors:
         return problem
     errors = []
@@ -245,7 +248,7 @@ def on_lines(problem: ProblemError, lines: list[int]) -> ProblemError:
             errors.append(error)
             continue
         line = lines[int(index)]
-        errors.append({**error, "field": column or "(row)", "line": str(line), "column": column})
+        errors.append({**error, "line": str(line), "column": column})
     first = errors[0]
     if "line" in first:
         where = f"CSV line {first['line']}" + (

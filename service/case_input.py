@@ -544,8 +544,13 @@ def _rows(reader: Any, limit: int | None) -> CsvRows:
     rows: list[dict[str, Any]] = []
     lines: list[int] = []
     blank = 0
-    for row in reader:
-        line = reader.line_num  # a quoted cell may hold a line break: the reader counts them
+    while True:
+        # The line the row starts on: a quoted cell may hold line breaks, which the reader
+        # counts as it reads the row.
+        line = reader.line_num + 1
+        row = next(reader, None)
+        if row is None:
+            break
         if not any(cell.strip() for cell in row):
             blank += 1
             if limit is not None and blank > limit:

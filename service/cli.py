@@ -80,13 +80,17 @@ def read_case(args: argparse.Namespace) -> dict[str, Any]:
 
 def _predict(args: argparse.Namespace) -> int:
     from domain.prediction import predict
-    from service import case_input
+    from service import batch_rows
     from service.problems import ProblemError
-    from service.responses import encode, prediction_records
+    from service.responses import encode, prediction_records, require_computed
 
     body = json.dumps(read_case(args)).encode()
     try:
-        result = prediction_records(predict(case_input.case_from_json(body)))[0]
+        rows = batch_rows.read_case(body)
+        assert rows.batch is not None  # a single case is good or a problem
+        prediction = predict(rows.batch)
+        require_computed(prediction, "")
+        result = prediction_records(prediction, rows.ids)[0]
     except ProblemError as exc:
         raise CliError(exc.detail) from None
     print(json.dumps(json.loads(encode(result)), indent=2))

@@ -128,7 +128,6 @@ def prediction_records(
     """One /predict record per case, in batch order, as structs that encode to the
     :class:`service.schemas.Prediction` JSON (field for field); each with its case's id and
     inputs where given (an absent one is left out of the JSON)."""
-    n = p.squeal.size
     columns = zip(
         p.squeal.tolist(),
         _nullable(p.spl),
@@ -153,15 +152,11 @@ def prediction_records(
         _nullable(p.non_proportionality),
         p.reverse_sliding_limit.tolist(),
         p.warnings.tolist(),
-        ids if ids is not None else [None] * n,
-        inputs if inputs is not None else [None] * n,
         strict=True,
     )
     P, C, S, F = _PredictionStruct, _Creep, _Scope, _ClosedForm
-    return [
+    records = [
         P(
-            id=case_id,
-            inputs=given,
             squeal=sq,
             spl=spl,
             velocity_amplitude=A,
@@ -213,10 +208,18 @@ def prediction_records(
             fnp,
             lim,
             w,
-            case_id,
-            given,
         ) in columns
     ]
+    # Set afterwards, and only where given: two more keywords per record would cost a
+    # batch of 10,000 half as much again.
+    if ids is not None:
+        for record, case_id in zip(records, ids, strict=True):
+            if case_id is not None:
+                record.id = case_id
+    if inputs is not None:
+        for record, given in zip(records, inputs, strict=True):
+            record.inputs = given
+    return records
 
 
 _ENCODER = msgspec.json.Encoder()

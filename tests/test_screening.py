@@ -235,7 +235,26 @@ async def test_csv_report_names_lines_and_columns(client: httpx.AsyncClient) -> 
     r = await client.post("/predict/batch", content=body, headers=CSV)
     assert r.status_code == 422
     error = r.json()["errors"][0]
-    assert (error["line"], error["column"], error["field"]) == ("4", "wheel.mass", "wheel.mass")
+    assert (error["line"], error["column"], error["field"]) == (
+        "4",
+        "wheel.mass",
+        "cases.1.wheel.mass",
+    )
+
+    # A quoted cell may span lines: a row is named by the line it starts on.
+    body = f'id,preset,wheel.mass\n"curve 7\ndown line",{TABLE1},1e6\na,{TABLE1},1e6\n'
+    r = await client.post("/predict/batch", content=body, headers=CSV)
+    assert [e["line"] for e in r.json()["errors"]] == ["2", "4"]
+
+
+async def test_domain_errors_are_capped_as_before(client: httpx.AsyncClient) -> None:
+    cases = [{"preset": TABLE1}] + [{"preset": TABLE1, **DIVERGENT}] * 60
+    r = await post(client, "/predict/batch", {"cases": cases})
+    assert r.status_code == 422 and len(r.json()["errors"]) == 50
+    assert r.json()["errors"][0]["field"] == "cases.1"
+    r = await post(client, "/predict/batch?on_error=report", {"cases": cases})
+    assert r.status_code == 200
+    assert sum("error" in x for x in r.json()["results"]) == 60
 
 
 async def test_csv_domain_errors_name_their_line(client: httpx.AsyncClient) -> None:
