@@ -226,7 +226,7 @@ def _advance(
     return status
 
 
-@numba.njit(cache=True, inline="always", fastmath={"contract"})
+@numba.njit(cache=True, inline="always", fastmath={"contract"})  # a kernel of one run too
 def _advance_run(
     state: NDArray[np.float64],
     boundaries: NDArray[np.float64],
@@ -254,27 +254,6 @@ def _advance_run(
             next_boundary[i] += 1
         else:
             status[i] = code
-
-
-@numba.njit(cache=True, fastmath={"contract"})
-def _advance_round(
-    states: NDArray[np.float64],
-    boundaries: NDArray[np.float64],
-    next_boundary: NDArray[np.int64],
-    sample_dt: NDArray[np.float64],
-    params: NDArray[np.float64],
-    rtol: float,
-    atol: float,
-    samples: NDArray[np.float64],
-    status: NDArray[np.int64],
-    attempts: int,
-) -> None:
-    """One round of :func:`_advance_run` over the runs, in the calling thread."""
-    for i in range(states.shape[0]):
-        _advance_run(
-            states[i], boundaries, next_boundary, i, sample_dt[i], params[i], rtol, atol,
-            samples[i], status, attempts,
-        )  # fmt: skip
 
 
 @numba.njit(cache=True, parallel=True, fastmath={"contract"})
@@ -723,9 +702,9 @@ def simulate_batch(
         # a stop request or a budget is seen within a fraction of a second.
         attempts = max(1_000, ATTEMPTS_PER_CALL * numba.get_num_threads() // n_going)
         if n == 1:  # one run: no thread-pool dispatch
-            _advance_round(
-                states, boundaries, next_boundary, sample_dt, params, rtol, atol, samples,
-                status, min(attempts, ATTEMPTS_PER_CALL),
+            _advance_run(
+                states[0], boundaries, next_boundary, 0, sample_dt[0], params[0], rtol, atol,
+                samples[0], status, min(attempts, ATTEMPTS_PER_CALL),
             )  # fmt: skip
         else:
             # Cases handed out one at a time (chunk size 1): a thread that is done takes the

@@ -109,10 +109,11 @@ def _predict_batch(
         rows, again = rows.computed(prediction, report)
         if again and rows.batch is not None:
             prediction = predict(rows.batch)
+    given = _inputs(rows, include)  # of the good rows, once for the records and the CSV
     if rows.batch is not None:
         prediction = _levels(prediction, rows.batch, level)
         ids = [rows.ids[i] for i in rows.rows]
-        records = prediction_records(prediction, ids, _inputs(rows, include))
+        records = prediction_records(prediction, ids, given)
     # Each row in its place: its result, or (report) its problem.
     placed: list[Any] = [None] * rows.size
     for i, record in zip(rows.rows, records, strict=True):
@@ -122,8 +123,8 @@ def _predict_batch(
         inputs: list[dict[str, Any] | None] | None = None
         if include == "inputs":
             inputs = [None] * rows.size
-            for i, given in zip(rows.rows, _inputs(rows, include) or [], strict=True):
-                inputs[i] = given
+            for i, case in zip(rows.rows, given or [], strict=True):
+                inputs[i] = case
         errors = None
         if report:
             errors = [
