@@ -24,7 +24,9 @@ from service.case_input import (
     BATCH_VALIDATOR,
     CASE_LIST,
     CASE_VALIDATOR,
+    CsvRows,
     MergedCases,
+    WheelRows,
     build_batch,
     check_count,
     csv_rows,
@@ -33,7 +35,7 @@ from service.case_input import (
     read_columns,
 )
 from service.problems import MAX_REPORTED_ERRORS, ProblemError, from_validation_errors
-from service.responses import unpredictable_errors
+from service.responses import row_field, unpredictable_errors
 from service.schemas import MAX_ID_LENGTH, Case
 
 PREFIX = "cases."
@@ -65,20 +67,32 @@ class CaseRows:
         failed = np.flatnonzero(codes != Unpredictable.NONE).tolist()
         if not failed:
             return self, False
+        wheels = self.merged.wheels if self.merged is not None else None
+        # A case fails by its first mode that fails (every row, where no case gives modes).
+        cases: dict[int, int] = {}
+        for row in failed:
+            cases.setdefault(row if wheels is None else wheels.located(row)[0], row)
+        failed = list(cases.values())
         if not report:  # the first MAX_REPORTED_ERRORS, as every problem of many rows
             failed = failed[:MAX_REPORTED_ERRORS]
-        errors = unpredictable_errors(codes, failed, [f"{PREFIX}{self.rows[j]}" for j in failed])
+        fields = [self._field(row, wheels) for row in failed]
+        errors = unpredictable_errors(codes, failed, fields)
         if not report:
             first = errors[0]
             problem = ProblemError(422, f"{first['field']}: {first['message']}.", errors)
             raise on_lines(problem, self.lines) if self.lines else problem
         bad = dict(self.errors)
-        for j, error in zip(failed, errors, strict=True):
+        for j, error in zip(cases, errors, strict=True):
             problem = ProblemError(422, f"{error['field']}: {error['message']}.", [error])
             bad[self.rows[j]] = _row_problem(problem, self.lines)
-        dropped = set(failed)
-        keep = [j for j in range(len(self.rows)) if j not in dropped]
+        keep = [j for j in range(len(self.rows)) if j not in cases]
         return self._keeping(keep, bad), True
+
+    def _field(self, row: int, wheels: WheelRows | None) -> str:
+        """The field naming a prediction row: its request row, and its wheel mode."""
+        field = row_field(row, PREFIX, wheels)
+        head, _, rest = field[len(PREFIX) :].partition(".")
+        return f"{PREFIX}{self.rows[int(head)]}" + (f".{rest}" if rest else "")
 
     def _keeping(self, keep: list[int], errors: dict[int, dict[str, Any]]) -> CaseRows:
         if not keep or self.merged is None:
@@ -97,8 +111,10 @@ def read_batch(body: bytes, csv: bool, limit: int, report: bool) -> CaseRows:
     """The rows of a batch body (``{"cases": [...]}``, or CSV with dotted columns)."""
     if csv:
         parsed = csv_rows(body, limit)
+        if parsed.errors and not report:
+            raise next(iter(parsed.errors.values()))
         try:
-            return _read_csv(parsed.rows, parsed.lines, limit, report)
+            return _read_csv(parsed, limit, report)
         except ProblemError as exc:
             raise on_lines(exc, parsed.lines) from None
     check_members(body, Case, limit)
@@ -112,9 +128,10 @@ def read_batch(body: bytes, csv: bool, limit: int, report: bool) -> CaseRows:
     return _merged(cases, ids, errors, None, report)
 
 
-def _read_csv(rows: list[dict[str, Any]], lines: list[int], limit: int, report: bool) -> CaseRows:
+def _read_csv(parsed: CsvRows, limit: int, report: bool) -> CaseRows:
+    rows, lines = parsed.rows, parsed.lines
     check_count(len(rows), limit)
-    errors: dict[int, dict[str, Any]] = {}
+    errors = {i: problem.body() for i, problem in parsed.errors.items()}
     try:
         cases: list[Any] = msgspec.convert(rows, CASE_LIST)
     except msgspec.ValidationError:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable, Sequence
-from typing import Any, get_args
+from typing import Any, get_args, get_origin
 
 import msgspec
 from pydantic import BaseModel, TypeAdapter, ValidationError
@@ -32,7 +32,8 @@ Loc = tuple[str | int, ...]
 
 
 def _fields(model: type[BaseModel]) -> int:
-    """Fields of a model, those of the models it nests included."""
+    """Fields of a model, those of the models it nests included (a list of models counts
+    as its one field: see :func:`_lists`)."""
     count = 0
     for info in model.model_fields.values():
         count += 1
@@ -42,17 +43,42 @@ def _fields(model: type[BaseModel]) -> int:
     return count
 
 
+def _lists(model: type[BaseModel]) -> dict[str, int]:
+    """Field name → most fields of a bounded list of models the model (or a model it nests)
+    holds under that name (``modes``: 32 wheel modes written out in full)."""
+    found: dict[str, int] = {}
+    for name, info in model.model_fields.items():
+        for sub in (info.annotation, *get_args(info.annotation)):
+            if isinstance(sub, type) and issubclass(sub, BaseModel):
+                for key, most in _lists(sub).items():
+                    found[key] = max(found.get(key, 0), most)
+            elif get_origin(sub) is list:
+                item = get_args(sub)[0]
+                longest = [m.max_length for m in info.metadata if hasattr(m, "max_length")]
+                if isinstance(item, type) and issubclass(item, BaseModel) and longest:
+                    found[name] = max(found.get(name, 0), longest[0] * (_fields(item) + 1))
+    return found
+
+
 def members_per_item(model: type[BaseModel]) -> int:
-    """Most commas one object of ``model`` may hold: twice its fields, room for a case
-    written out in full with every field and none repeated."""
+    """Most commas one object of ``model`` may hold without its lists of models: twice its
+    fields, room for a case written out in full with every field and none repeated."""
     return 2 * _fields(model)
 
 
 def check_members(body: bytes, model: type[BaseModel], items: int = 1) -> None:
     """Refuse a body with more commas than ``items`` objects of ``model`` can hold: 422 for
-    one object, 413 for a batch (it holds more than ``items`` cases)."""
+    one object, 413 for a batch (it holds more than ``items`` cases).
+
+    A list of models (a wheel's modes) adds the commas of its longest, written out in full,
+    once for each time its key occurs in the body, at most once per item: a body without
+    wheel modes is held to the bound of cases without them.
+    """
     per_item = members_per_item(model)
     most = items * (per_item + 1)
+    for key, fields in _lists(model).items():
+        occurs = min(body.count(b'"%s"' % key.encode()), items)
+        most += occurs * 2 * fields
     commas = body.count(b",")
     if commas <= most:
         return

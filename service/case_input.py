@@ -22,7 +22,7 @@ import csv
 import io
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cache
 from operator import attrgetter
 from typing import Any, get_args
@@ -34,12 +34,13 @@ from pydantic import BaseModel, TypeAdapter, ValidationError
 from domain.batch import CASE_LAYOUT, DEFAULTED_FIELDS, CaseBatch, sliding_direction
 from domain.curving import kinematic_angle_of_attack
 from domain.parameters import PRESETS
+from domain.wheel_modes import mode_starts
 from service.body_validation import (
     BodyValidator,
     validated_json,
 )
 from service.problems import MAX_REPORTED_ERRORS, ProblemError, from_validation_errors
-from service.schemas import BatchRequest, Case
+from service.schemas import MAX_WHEEL_MODES, SINGLE_MODE_FIELDS, BatchRequest, Case, WheelMode
 from service.struct_models import struct_for
 
 # ------------------------------------------------------------------ the leaf table
@@ -52,10 +53,15 @@ def _model_of(annotation: Any) -> type[BaseModel] | None:
     return None
 
 
+#: A wheel's several modes (a list of :class:`service.schemas.WheelMode`), which rows of
+#: their own carry to the domain.
+MODES = "wheel.modes"
+
+
 def _leaf_paths(model: type[BaseModel], prefix: str = "") -> list[str]:
     paths: list[str] = []
     for name, info in model.model_fields.items():
-        if name in ("id", "preset"):
+        if name in ("id", "preset") or f"{prefix}{name}" == MODES:
             continue
         sub = _model_of(info.annotation)
         path = f"{prefix}{name}"
@@ -87,6 +93,17 @@ TEXT_COLUMNS = frozenset({"id", "preset", *LABEL_LEAVES})
 if set(DOMAIN_LEAVES) != set(CASE_LAYOUT.values()) or set(FLAT_OF.values()) != set(RAIL_FLAT):
     raise ImportError("service.schemas.Case and domain.batch.CASE_LAYOUT describe different cases")
 
+#: The leaves of one wheel mode, relative to the mode (``mass``, ``rail.vertical.mass``).
+MODE_LEAVES: tuple[str, ...] = tuple(_leaf_paths(WheelMode))
+#: The wheel leaves that each of a wheel's modes gives (its single mode's, which they replace).
+_MODE_OWN = tuple(f"wheel.{k}" for k in SINGLE_MODE_FIELDS)
+#: The rail leaves a mode's own rail gives, in both forms.
+_RAIL_LEAVES = RAIL_FLAT + RAIL_DIRECTIONAL
+if set(_MODE_OWN) - set(DOMAIN_LEAVES) or {
+    f"rail.{p.partition('.')[2]}" for p in MODE_LEAVES if p.startswith("rail.")
+} != set(_RAIL_LEAVES):
+    raise ImportError("service.schemas.WheelMode and the case's leaves disagree")
+
 
 def _attribute(objects: list[Any] | None, name: str, n: int) -> list[Any] | None:
     """Attribute ``name`` of each object (None where the object is absent); None for a
@@ -117,7 +134,10 @@ def read_columns(items: Sequence[Any]) -> dict[str, list[Any]]:
         else:
             for p, name in zip(paths, names, strict=True):
                 columns[p] = list(map(attrgetter(name), found))
-    return {p: columns[p] for p in LEAVES}
+    out = {p: columns[p] for p in LEAVES}
+    wheels = objects["wheel"]
+    out[MODES] = (_attribute(wheels, "modes", n) if wheels is not None else None) or [None] * n
+    return out
 
 
 def _objects() -> tuple[tuple[str, str, str, tuple[str, ...]], ...]:
@@ -178,38 +198,168 @@ def _preset(name: str | None) -> _Preset:
 
 
 @dataclass(frozen=True)
+class WheelRows:
+    """Where the wheel modes of cases that give ``wheel.modes`` sit: one row per mode, the
+    modes of a case in consecutive rows (a case of one mode is one row)."""
+
+    counts: list[int]  #: rows of each case
+    given: list[bool]  #: each case gives wheel.modes
+    labels: list[str | None]  #: each row's mode label
+    own_rail: list[bool]  #: each row's mode gives a rail of its own
+
+    @property
+    def starts(self) -> list[int]:
+        """The first row of each case."""
+        starts: list[int] = mode_starts(self.counts).tolist()
+        return starts
+
+    def located(self, row: int) -> tuple[int, int | None]:
+        """The case of a row, and its mode's position in the case's wheel.modes (None for a
+        case that gives none)."""
+        case = int(np.searchsorted(mode_starts(self.counts), row, side="right")) - 1
+        return case, (row - self.starts[case] if self.given[case] else None)
+
+    def rows(self, keep: Sequence[int]) -> list[int]:
+        """The rows of the cases ``keep``, in that order."""
+        starts = self.starts
+        return [r for i in keep for r in range(starts[i], starts[i] + self.counts[i])]
+
+    def subset(self, keep: Sequence[int]) -> WheelRows:
+        rows = self.rows(keep)
+        return WheelRows(
+            [self.counts[i] for i in keep],
+            [self.given[i] for i in keep],
+            [self.labels[r] for r in rows],
+            [self.own_rail[r] for r in rows],
+        )
+
+
+def _take(column: list[Any], rows: Sequence[int]) -> list[Any]:
+    return [column[r] for r in rows]
+
+
+@dataclass(frozen=True)
 class MergedCases:
-    """The cases with their presets applied: a column per domain leaf, ``None`` where absent."""
+    """The cases with their presets applied: a column per domain leaf, ``None`` where absent,
+    one row per case, or per wheel mode where a case gives ``wheel.modes`` (``wheels``)."""
 
     columns: dict[str, list[Any]]
-    size: int
+    size: int  #: rows
     complete: frozenset[str]  #: the columns that hold no None
     #: The curve geometry columns (None where a case gives an angle of attack), or None where
     #: no case gives one.
     curving: dict[str, list[Any]] | None = None
+    #: The rows of each case, where any case gives wheel.modes (None: a row per case).
+    wheels: WheelRows | None = None
+
+    @property
+    def cases(self) -> int:
+        """Cases (rows, unless cases give several wheel modes)."""
+        return self.size if self.wheels is None else len(self.wheels.counts)
 
     def subset(self, keep: Sequence[int]) -> MergedCases:
         """The cases at positions ``keep``, in that order."""
-        columns = {p: [c[i] for i in keep] for p, c in self.columns.items()}
-        curving = (
-            {p: [c[i] for i in keep] for p, c in self.curving.items()} if self.curving else None
-        )
-        return MergedCases(columns, len(keep), self.complete, curving)
+        rows = keep if self.wheels is None else self.wheels.rows(keep)
+        columns = {p: _take(c, rows) for p, c in self.columns.items()}
+        curving = {p: _take(c, rows) for p, c in self.curving.items()} if self.curving else None
+        wheels = None if self.wheels is None else self.wheels.subset(keep)
+        return MergedCases(columns, len(rows), self.complete, curving, wheels)
 
     def case(self, index: int, curving: bool = True) -> dict[str, Any]:
         """Case ``index`` as a nested object (absent leaves left out): the domain's leaves,
-        then (``curving``) any curve geometry its angle of attack was estimated from."""
+        then (``curving``) any curve geometry its angle of attack was estimated from; a case
+        of several wheel modes with each mode's own leaves in ``wheel.modes``."""
+        w = self.wheels
+        if w is None or not w.given[index]:
+            row = index if w is None else w.starts[index]
+            return self._nested(row, (), curving)
+        first = w.starts[index]
+        rows = range(first, first + w.counts[index])
+        shared = next((r for r in rows if not w.own_rail[r]), None)
+        nested = self._nested(first, _MODE_OWN + (_RAIL_LEAVES if shared is None else ()), curving)
+        if shared is not None and shared != first:  # the case's rail, from a mode using it
+            nested["rail"] = self._nested(shared, (), False)["rail"]
+        modes = []
+        for r in rows:
+            own = self._nested(r, (), False)
+            mode = {k: v for k, v in own["wheel"].items() if k in SINGLE_MODE_FIELDS}
+            if not math.isfinite(mode.get("mode_angle", 0.0)):
+                del mode["mode_angle"]  # absent: the domain's default
+            if w.labels[r] is not None:
+                mode["label"] = w.labels[r]
+            if w.own_rail[r]:
+                mode["rail"] = own["rail"]
+            modes.append(mode)
+        nested.setdefault("wheel", {})["modes"] = modes
+        return nested
+
+    def row_case(self, row: int) -> dict[str, Any]:
+        """Row ``row`` as a case of one wheel mode (its domain leaves)."""
+        nested = self._nested(row, (), False)
+        wheel = nested.get("wheel", {})
+        if not math.isfinite(wheel.get("mode_angle", 0.0)):
+            del wheel["mode_angle"]  # absent: the domain's default
+        return nested
+
+    def _nested(self, row: int, leave_out: Sequence[str], curving: bool) -> dict[str, Any]:
         nested: dict[str, Any] = {}
         given = (self.columns | self.curving) if curving and self.curving else self.columns
         for path, column in given.items():
-            if column[index] is None:
+            if column[row] is None or path in leave_out:
                 continue
             *heads, leaf = path.split(".")
             node = nested
             for h in heads:
                 node = node.setdefault(h, {})
-            node[leaf] = column[index]
+            node[leaf] = column[row]
         return nested
+
+
+def _mode_rows(
+    presets: Sequence[str | None], columns: dict[str, list[Any]], numbers: Sequence[int]
+) -> tuple[list[str | None], dict[str, list[Any]], list[int], WheelRows]:
+    """A row per wheel mode of each case that gives ``wheel.modes`` (the case's leaves, the
+    mode's own in place of the wheel's single mode, its rail in place of the case's); the
+    presets, columns and case numbers of the rows, and where they sit."""
+    modes = columns[MODES]
+    counts = [1 if m is None else len(m) for m in modes]
+    owner = [i for i, k in enumerate(counts) for _ in range(k)]
+    rows = {p: _take(c, owner) for p, c in columns.items() if p != MODES}
+    labels: list[str | None] = []
+    own_rail: list[bool] = []
+    r = 0
+    for m in modes:
+        if m is None:
+            labels.append(None)
+            own_rail.append(False)
+            r += 1
+            continue
+        for mode in m:
+            rows["wheel.mass"][r] = mode.mass
+            rows["wheel.damping"][r] = mode.damping
+            rows["wheel.stiffness"][r] = mode.stiffness
+            # NaN, not None: absent means the domain's default q = θ_c, never a preset's q.
+            angle = mode.mode_angle
+            rows["wheel.mode_angle"][r] = math.nan if angle is None else angle
+            labels.append(mode.label)
+            own_rail.append(mode.rail is not None)
+            if mode.rail is not None:
+                for path, value in _rail_leaves(mode.rail).items():
+                    rows[path][r] = value
+            r += 1
+    wheels = WheelRows(counts, [m is not None for m in modes], labels, own_rail)
+    return _take(list(presets), owner), rows, [numbers[i] for i in owner], wheels
+
+
+def _rail_leaves(rail: Any) -> dict[str, Any]:
+    """Every rail leaf of a rail object (None where absent), as the case's leaves."""
+    out: dict[str, Any] = {}
+    for path in _RAIL_LEAVES:
+        node = rail
+        for key in path.split(".")[1:]:
+            node = getattr(node, key) if node is not None else None
+        out[path] = node
+    return out
 
 
 def _where(prefix: str, i: int) -> str:
@@ -231,6 +381,11 @@ def merge_presets(
     problems give the cases (default: their positions).
     """
     n = len(presets)
+    wheels = None
+    if columns[MODES].count(None) != n:
+        numbered = range(n) if numbers is None else numbers
+        presets, columns, numbers, wheels = _mode_rows(presets, columns, numbered)
+        n = len(presets)
     curving = _estimated_angles(columns, n)
     # A case gives one form of rail at most: both decoders refuse both (Rail's validator).
     flat = _given(columns, RAIL_FLAT, n)
@@ -272,7 +427,9 @@ def merge_presets(
     missing = _missing(merged, complete, flat, prefix, numbers)
     if missing:
         raise ProblemError(422, f"{missing[0]['field']}: {missing[0]['message']}", missing[:50])
-    return MergedCases({p: merged[p] for p in DOMAIN_LEAVES}, n, frozenset(complete), curving)
+    return MergedCases(
+        {p: merged[p] for p in DOMAIN_LEAVES}, n, frozenset(complete), curving, wheels
+    )
 
 
 def _estimated_angles(columns: dict[str, list[Any]], n: int) -> dict[str, list[Any]] | None:
@@ -351,11 +508,14 @@ def _missing(
     by case (a contact-direction rail under its own leaf names)."""
     errors: list[dict[str, str]] = []
 
+    named: set[str] = set()  # a case of several wheel modes misses a field once
+
     def add(i: int, field: str, message: str) -> None:
         row = i if numbers is None else numbers[i]
-        errors.append(
-            {"field": f"{_where(prefix, row)}{field}", "message": message, "type": "missing"}
-        )
+        where = f"{_where(prefix, row)}{field}"
+        if where not in named:
+            named.add(where)
+            errors.append({"field": where, "message": message, "type": "missing"})
 
     for path in DOMAIN_LEAVES:
         if path in REQUIRED and path not in complete and path not in FLAT_OF:
@@ -457,7 +617,7 @@ def resolved_case(case: Case) -> dict[str, Any]:
 
 
 def _csv_value(column: str, text: str) -> Any:
-    if column in TEXT_COLUMNS:
+    if column in TEXT_COLUMNS or column in _MODE_TEXT:
         return text
     try:
         return float(text)
@@ -465,8 +625,9 @@ def _csv_value(column: str, text: str) -> Any:
         return text  # left to the schema, which names the field and says it is not a number
 
 
-#: Most columns of a CSV body: every leaf of a case and the preset, with room to spare.
-MAX_CSV_COLUMNS = 4 * (len(LEAVES) + 1)
+#: Most columns of a CSV body: every leaf of a case, its id and preset and every leaf of
+#: each of its wheel modes, with room to spare.
+MAX_CSV_COLUMNS = 2 * (len(LEAVES) + 2 + MAX_WHEEL_MODES * len(MODE_LEAVES))
 #: Longest CSV cell [characters]: a number, a label or a preset name is far shorter.
 MAX_CSV_CELL = 256
 
@@ -478,6 +639,9 @@ class CsvRows:
 
     rows: list[dict[str, Any]]
     lines: list[int]
+    #: Rows that are not cases as they stand (wheel modes with a gap), each with its
+    #: problem; such a row is its id alone in ``rows``.
+    errors: dict[int, ProblemError] = field(default_factory=dict)
 
 
 def csv_rows(body: bytes, limit: int | None = None) -> CsvRows:
@@ -510,8 +674,13 @@ def csv_rows(body: bytes, limit: int | None = None) -> CsvRows:
         ) from None
 
 
-#: The columns a CSV body may have: the id, the preset and every leaf of a case.
-CSV_COLUMNS = frozenset({"id", "preset", *LEAVES})
+#: The columns a CSV body may have: the id, the preset and every leaf of a case, and of
+#: each of its wheel modes (``wheel.modes.0.mass``, numbered from 0).
+CSV_COLUMNS = frozenset(
+    {"id", "preset", *LEAVES}
+    | {f"{MODES}.{k}.{leaf}" for k in range(MAX_WHEEL_MODES) for leaf in MODE_LEAVES}
+)
+_MODE_TEXT = frozenset(f"{MODES}.{k}.label" for k in range(MAX_WHEEL_MODES))
 
 
 def _header(reader: Any) -> list[str]:
@@ -541,8 +710,10 @@ def _header(reader: Any) -> list[str]:
 def _rows(reader: Any, limit: int | None) -> CsvRows:
     header = _header(reader)
     paths = [column.split(".") for column in header]
+    modes = any(h.startswith(f"{MODES}.") for h in header)
     rows: list[dict[str, Any]] = []
     lines: list[int] = []
+    errors: dict[int, ProblemError] = {}
     blank = 0
     while True:
         # The line the row starts on: a quoted cell may hold line breaks, which the reader
@@ -575,12 +746,60 @@ def _rows(reader: Any, limit: int | None) -> CsvRows:
             for head in path[:-1]:
                 node = node.setdefault(head, {})
             node[path[-1]] = _csv_value(column, cell)
+        if modes:
+            try:
+                _listed_modes(nested, header, line)
+            except ProblemError as exc:
+                errors[len(rows)] = exc
+                nested = {"id": nested["id"]} if "id" in nested else {}
         rows.append(nested)
         lines.append(line)
-    return CsvRows(rows, lines)
+    return CsvRows(rows, lines, errors)
 
 
-def input_columns(curving: bool) -> tuple[str, ...]:
-    """The leaves of a resolved case, as CSV columns of its inputs: the domain's, then the
-    curve geometry where a case gives it."""
-    return DOMAIN_LEAVES + CURVING if curving else DOMAIN_LEAVES
+def _listed_modes(nested: dict[str, Any], header: list[str], line: int) -> None:
+    """A row's ``wheel.modes.<k>`` objects as the list ``wheel.modes``, numbered from 0
+    without gaps (a mode whose cells are all empty ends the list)."""
+    wheel = nested.get("wheel")
+    found = wheel.get("modes") if isinstance(wheel, dict) else None
+    if found is None:
+        return
+    numbers = sorted(int(k) for k in found)
+    if numbers != list(range(len(numbers))):
+        gap = next(k for k in range(len(numbers)) if str(k) not in found)
+        after = next(k for k in numbers if k > gap)
+        column = next(h for h in header if h.startswith(f"{MODES}.{after}."))
+        message = (
+            f"wheel mode {after} is given but wheel mode {gap} is not; the modes are "
+            "numbered from 0 without gaps"
+        )
+        raise ProblemError(
+            422,
+            f"CSV line {line}, column {column}: {message}.",
+            [
+                {
+                    "field": column,
+                    "message": message,
+                    "type": "mode_gap",
+                    "line": str(line),
+                    "column": column,
+                }
+            ],
+        )
+    assert isinstance(wheel, dict)  # it holds the modes found
+    wheel["modes"] = [found[str(k)] for k in numbers]
+
+
+def input_columns(merged: MergedCases | None) -> tuple[str, ...]:
+    """The leaves of resolved cases, as CSV columns of their inputs: the domain's, then the
+    curve geometry where a case gives it, then each wheel mode's (``wheel.modes.0.mass``)
+    up to the most modes a case gives."""
+    columns = DOMAIN_LEAVES
+    if merged is not None and merged.curving is not None:
+        columns += CURVING
+    if merged is not None and merged.wheels is not None:
+        most = max(
+            k for k, given in zip(merged.wheels.counts, merged.wheels.given, strict=True) if given
+        )
+        columns += tuple(f"{MODES}.{k}.{leaf}" for k in range(most) for leaf in MODE_LEAVES)
+    return columns

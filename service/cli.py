@@ -79,22 +79,62 @@ def read_case(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _predict(args: argparse.Namespace) -> int:
-    from domain.prediction import predict
-    from service import batch_rows
+    from service.batch_answers import answer_one
     from service.problems import ProblemError
-    from service.responses import encode, prediction_records, require_computed
+    from service.responses import encode
 
+    if args.csv or args.ndjson:
+        return _predict_stream(args)
     body = json.dumps(read_case(args)).encode()
     try:
-        rows = batch_rows.read_case(body)
-        assert rows.batch is not None  # a single case is good or a problem
-        prediction = predict(rows.batch)
-        require_computed(prediction, "")
-        result = prediction_records(prediction, rows.ids)[0]
+        result = answer_one(body)
     except ProblemError as exc:
         raise CliError(exc.detail) from None
     print(json.dumps(json.loads(encode(result)), indent=2))
     return 0
+
+
+#: Bytes read from a stream's file at a time.
+_STREAM_CHUNK = 1 << 20
+
+
+def _predict_stream(args: argparse.Namespace) -> int:
+    """``--csv FILE`` / ``--ndjson FILE``: the stream's answer on stdout, as /predict/stream
+    gives it, block by block ('-' reads stdin)."""
+    from service.prediction_stream import PredictionStream, stream_lines
+    from service.problems import ProblemError
+
+    if args.file or args.preset or args.set:
+        raise CliError("--csv and --ndjson take the cases from their file alone")
+    path = args.csv or args.ndjson
+    stream = PredictionStream(csv=bool(args.csv), include_inputs=args.inputs)
+    source = sys.stdin.buffer if path == "-" else _open(path)
+    out = sys.stdout.buffer
+    written = False
+    try:
+        for part in stream_lines(stream, iter(lambda: source.read(_STREAM_CHUNK), b"")):
+            out.write(part)
+            written = True
+    except ProblemError as exc:
+        if not written:
+            raise CliError(exc.detail) from None
+        out.write(stream.problem_row(exc))  # as the endpoint ends a stream broken late
+        out.flush()
+        return BAD_INPUT
+    finally:
+        if source is not sys.stdin.buffer:
+            source.close()
+    out.flush()
+    if not written:
+        raise CliError(f"{path}: the stream holds no case")
+    return 0
+
+
+def _open(path: str) -> Any:
+    try:
+        return open(path, "rb")
+    except OSError as exc:
+        raise CliError(f"{path}: {exc.strerror}") from None
 
 
 def _serve(args: argparse.Namespace) -> int:
@@ -306,8 +346,21 @@ def build_parser() -> argparse.ArgumentParser:
     serve.set_defaults(func=_serve)
     warmup = sub.add_parser("warmup", help="compile the kernels into their on-disk cache")
     warmup.set_defaults(func=_warmup)
-    predict = sub.add_parser("predict", help="predict one case and print it as JSON")
+    predict = sub.add_parser(
+        "predict",
+        help="predict one case and print it as JSON, or a stream of cases (--csv, --ndjson)",
+    )
     _case_arguments(predict)
+    given = predict.add_mutually_exclusive_group()
+    given.add_argument(
+        "--csv", metavar="FILE", help="a CSV of cases (as /predict/stream), answered on stdout"
+    )
+    given.add_argument(
+        "--ndjson", metavar="FILE", help="NDJSON cases, one per line, answered on stdout"
+    )
+    predict.add_argument(
+        "--inputs", action="store_true", help="with --csv/--ndjson: each answer's resolved inputs"
+    )
     predict.set_defaults(func=_predict)
     simulate = sub.add_parser("simulate", help="run a simulation job on a service and print it")
     _case_arguments(simulate)

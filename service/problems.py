@@ -95,6 +95,8 @@ def _message(field: str, error: Any) -> str:
     from service.schemas import QUANTITIES
 
     key = field.split(".", 2)[2] if field.startswith("cases.") and field.count(".") >= 2 else field
+    # An item of a list (wheel.modes.3.damping) has the quantity of every item (wheel.modes.*).
+    key = ".".join("*" if part.isdigit() else part for part in key.split("."))
     quantity = QUANTITIES.get(key)
     value = error.get("input")
     if quantity is None or error.get("type") not in _RANGE_ERRORS:

@@ -18,6 +18,8 @@ from pydantic import BaseModel
 from domain.coupling import Regime
 from domain.prediction import SCOPE_WARNING_TEXT, ScopeWarning, SquealPrediction, Unpredictable
 from domain.stability import StabilityAnalysis
+from domain.wheel_modes import dominant_modes
+from service.case_input import WheelRows
 from service.problems import MAX_REPORTED_ERRORS, ProblemError
 from service.schemas import (
     AMPLITUDE_SOURCE_LABELS,
@@ -31,6 +33,8 @@ from service.schemas import (
     Scope,
     ScopeIssue,
     Stability,
+    WheelModeResult,
+    WheelStability,
 )
 from service.struct_models import struct_for
 
@@ -66,17 +70,30 @@ _UNPREDICTABLE = {
 }
 
 
-def require_computed(result: SquealPrediction | StabilityAnalysis, prefix: str) -> None:
+def require_computed(
+    result: SquealPrediction | StabilityAnalysis, prefix: str, wheels: WheelRows | None = None
+) -> None:
     """422 naming every case (the first :data:`MAX_REPORTED_ERRORS`) the model could not
     compute, with the reason: an answer with a non-finite number where the schema promises
-    one, or a prediction for a structure that does not vibrate, is never sent."""
+    one, or a prediction for a structure that does not vibrate, is never sent. With
+    ``wheels`` the rows are wheel modes, and a mode is named by its place in wheel.modes."""
     codes = result.unpredictable()
     failed = np.flatnonzero(codes != Unpredictable.NONE).tolist()[:MAX_REPORTED_ERRORS]
     if not failed:
         return
-    fields = [f"{prefix}{i}" if prefix else "(body)" for i in failed]
+    fields = [row_field(i, prefix, wheels) for i in failed]
     errors = unpredictable_errors(codes, failed, fields)
     raise ProblemError(422, f"{errors[0]['field']}: {errors[0]['message']}.", errors)
+
+
+def row_field(row: int, prefix: str, wheels: WheelRows | None = None) -> str:
+    """The field that names a row of a batch (``cases.3``, ``cases.3.wheel.modes.1``; for a
+    single case, ``(body)`` or ``wheel.modes.1``)."""
+    case, mode = (row, None) if wheels is None else wheels.located(row)
+    where = f"{prefix}{case}" if prefix else ""
+    if mode is None:
+        return where or "(body)"
+    return f"{where}.wheel.modes.{mode}" if where else f"wheel.modes.{mode}"
 
 
 def unpredictable_errors(
@@ -100,6 +117,7 @@ def _labels(codes: np.ndarray[Any, Any], table: dict[int, str]) -> list[str]:
 
 
 _PredictionStruct = struct_for(Prediction, omit_defaults=True)
+_ModeStruct = struct_for(WheelModeResult)
 _Creep = struct_for(CreepState)
 _ClosedForm = struct_for(ClosedForm)
 _Scope = struct_for(Scope)
@@ -120,14 +138,63 @@ def _warnings(flags: int) -> list[Any]:
     return found
 
 
+def _wheel_records(p: SquealPrediction, records: list[Any], wheels: WheelRows) -> list[Any]:
+    """One record per case of rows that are wheel modes: the dominant mode's record, with
+    every mode's answer beside it where the case gives wheel.modes."""
+    counts = wheels.counts
+    dominant = dominant_modes(p.growth_rate.ravel(), counts).tolist()
+    modes = [
+        _ModeStruct(
+            index=0,
+            label=label,
+            squeal=sq,
+            spl=spl,
+            velocity_amplitude=A,
+            frequency=fr,
+            growth_rate=gr,
+            regime=rg,
+            coupling_effect=ce,
+            modal_damping=md,
+        )
+        for label, sq, spl, A, fr, gr, rg, ce, md in zip(
+            wheels.labels,
+            p.squeal.tolist(),
+            _nullable(p.spl),
+            _nullable(p.velocity_amplitude),
+            p.frequency.tolist(),
+            p.growth_rate.tolist(),
+            _labels(p.regime, REGIME_LABELS),
+            _labels(p.coupling_effect, EFFECT_LABELS),
+            p.modal_damping.tolist(),
+            strict=True,
+        )
+    ]
+    out = []
+    for start, k, given, row in zip(wheels.starts, counts, wheels.given, dominant, strict=True):
+        record = records[row]
+        if given:
+            mine = modes[start : start + k]
+            for j, mode in enumerate(mine):
+                mode.index = j + 1
+            record.wheel_mode = row - start + 1
+            record.wheel_modes = mine
+        out.append(record)
+    return out
+
+
 def prediction_records(
     p: SquealPrediction,
     ids: Sequence[str | None] | None = None,
     inputs: Sequence[dict[str, Any]] | None = None,
+    wheels: WheelRows | None = None,
 ) -> list[Any]:
     """One /predict record per case, in batch order, as structs that encode to the
     :class:`service.schemas.Prediction` JSON (field for field); each with its case's id and
-    inputs where given (an absent one is left out of the JSON)."""
+    inputs where given (an absent one is left out of the JSON).
+
+    With ``wheels``, the prediction's rows are wheel modes (:class:`WheelRows`): a case's
+    record is that of its dominant mode (:func:`domain.wheel_modes.dominant_modes`), and a
+    case that gives wheel.modes has ``wheel_mode`` and every mode's ``wheel_modes``."""
     columns = zip(
         p.squeal.tolist(),
         _nullable(p.spl),
@@ -210,6 +277,8 @@ def prediction_records(
             w,
         ) in columns
     ]
+    if wheels is not None:
+        records = _wheel_records(p, records, wheels)
     # Set afterwards, and only where given: two more keywords per record would cost a
     # batch of 10,000 half as much again.
     if ids is not None:
@@ -231,8 +300,11 @@ def encode(content: Any) -> bytes:
 
 
 #: Fields of a record that are not result columns: the id and the inputs have columns of
-#: their own, before the results.
-_NOT_RESULTS = frozenset({"id", "inputs"})
+#: their own, before the results, and the wheel modes after them.
+_NOT_RESULTS = frozenset({"id", "inputs", "wheel_mode", "wheel_modes"})
+#: Each wheel mode's result columns (``wheel_modes.0.spl``; the position is the index).
+MODE_COLUMNS = tuple(f for f in WheelModeResult.model_fields if f != "index")
+_MODE_GETTERS = [attrgetter(f) for f in MODE_COLUMNS]
 
 
 def _csv_columns(model: type[BaseModel], prefix: str = "") -> list[str]:
@@ -263,30 +335,38 @@ def records_csv(
     inputs: Sequence[dict[str, Any] | None] | None = None,
     input_columns: Sequence[str] = (),
     errors: Sequence[str | None] | None = None,
+    modes: int | None = None,
+    header: bool = True,
 ) -> bytes:
     """Flatten records to CSV with dotted columns: booleans as true/false, absent numbers as
     empty cells, numbers as Python writes them (as the csv module would), the warnings as
     ';'-joined codes.
 
     With ``ids``, an ``id`` column first; with ``inputs``, the columns ``input_columns`` of
-    each case's inputs next (as ``inputs.wheel.mass``); with ``errors``, an ``error`` column
-    last, holding a failed row's problem detail (its record is None and its result cells are
-    empty). Texts are quoted where they need it (RFC 4180).
+    each case's inputs next (as ``inputs.wheel.mass``); where cases give several wheel
+    modes, ``wheel_mode`` and the columns of ``modes`` modes (``wheel_modes.0.spl``; default:
+    the most a record has) after the results; with ``errors``, an ``error`` column last,
+    holding a failed row's problem detail (its record is None and its result cells are
+    empty). Texts are quoted where they need it (RFC 4180). ``header=False`` leaves the
+    header line out (the blocks of a stream after its first).
 
     Column by column rather than through the csv module: no number, label or code needs
     quoting, and one pass per column is about twice as fast as the module's row writer.
     """
-    header: list[str] = []
+    names: list[str] = []
     columns: list[list[str]] = []
     if ids is not None:
-        header.append("id")
+        names.append("id")
         columns.append([_text_cell(v) for v in ids])
     if inputs is not None:
         for path in input_columns:
             keys = path.split(".")
-            header.append(f"inputs.{path}")
-            columns.append([_cell(_leaf(given, keys)) for given in inputs])
-    header += CSV_COLUMNS
+            names.append(f"inputs.{path}")
+            is_text = keys[-1] in ("label", "position")
+            columns.append(
+                [(_text_cell if is_text else _cell)(_leaf(given, keys)) for given in inputs]
+            )
+    names += CSV_COLUMNS
     whole = None not in records
     for get in _GETTERS:
         values = map(get, records) if whole else (None if r is None else get(r) for r in records)
@@ -309,11 +389,37 @@ def records_csv(
             text = joined[id(warnings)] = ";".join(w.code for w in warnings)
         codes.append(text)
     columns.append(codes)
+    if modes is None:
+        modes = max(
+            (len(r.wheel_modes) for r in records if r is not None and r.wheel_modes), default=0
+        )
+    if modes:
+        names.append("wheel_mode")
+        columns.append(
+            ["" if r is None or r.wheel_mode is None else str(r.wheel_mode) for r in records]
+        )
+        for k in range(modes):
+            of_k = [
+                None
+                if r is None or not r.wheel_modes or len(r.wheel_modes) <= k
+                else r.wheel_modes[k]
+                for r in records
+            ]
+            for name, get in zip(MODE_COLUMNS, _MODE_GETTERS, strict=True):
+                names.append(f"wheel_modes.{k}.{name}")
+                is_text = name == "label"
+                columns.append(
+                    [
+                        "" if m is None else _text_cell(get(m)) if is_text else _cell(get(m))
+                        for m in of_k
+                    ]
+                )
     if errors is not None:
-        header.append("error")
+        names.append("error")
         columns.append([_text_cell(e) for e in errors])
-    lines = [",".join(header), *map(",".join, zip(*columns, strict=True))]
-    return ("\n".join(lines) + "\n").encode()
+    lines = [",".join(names)] if header else []
+    lines += map(",".join, zip(*columns, strict=True))
+    return ("\n".join(lines) + "\n").encode() if lines else b""
 
 
 def _cell(v: Any) -> str:
@@ -332,10 +438,13 @@ def _text_cell(text: str | None) -> str:
 def _leaf(nested: dict[str, Any] | None, keys: list[str]) -> Any:
     node: Any = nested
     for key in keys:
-        if not isinstance(node, dict):
+        if isinstance(node, list):  # wheel.modes: the key is the position
+            node = node[int(key)] if int(key) < len(node) else None
+        elif isinstance(node, dict):
+            node = node.get(key)
+        else:
             return None
-        node = node.get(key)
-    return node if not isinstance(node, dict) else None
+    return node if not isinstance(node, dict | list) else None
 
 
 def _finite(x: Any) -> float | None:
@@ -343,8 +452,28 @@ def _finite(x: Any) -> float | None:
     return v if math.isfinite(v) else None
 
 
+def wheel_stability(a: StabilityAnalysis, wheels: WheelRows | None) -> WheelStability:
+    """The /stability answer of an analysed case, whose rows are its wheel modes where it
+    gives wheel.modes (``wheels``): the dominant mode's analysis, then every mode's."""
+    if wheels is None or not wheels.given[0]:
+        return WheelStability.model_validate(_stability_fields(a, 0))
+    op = a.linearisation.operating_point
+    k = wheels.counts[0]
+    dominant = int(dominant_modes(op.pick(op.growth_rates).ravel(), [k])[0])
+    modes = [
+        {"index": r + 1, "label": wheels.labels[r], **_stability_fields(a, r)} for r in range(k)
+    ]
+    return WheelStability.model_validate(
+        {**_stability_fields(a, dominant), "wheel_mode": dominant + 1, "wheel_modes": modes}
+    )
+
+
 def stability_model(a: StabilityAnalysis, index: int = 0) -> Stability:
     """The /stability answer of case ``index`` of an analysed batch."""
+    return Stability.model_validate(_stability_fields(a, index))
+
+
+def _stability_fields(a: StabilityAnalysis, index: int) -> dict[str, Any]:
     lin = a.linearisation
     m, op = lin.modes, lin.operating_point
     i = index
@@ -364,42 +493,40 @@ def stability_model(a: StabilityAnalysis, index: int = 0) -> Stability:
         for k in range(2)
     ]
     opt = a.optimum
-    return Stability.model_validate(
-        {
-            "regime": REGIME_LABELS[int(m.regime[i])],
-            "coupling_effect": EFFECT_LABELS[int(a.coupling_effect[i])],
-            "discriminant": float(m.discriminant[i]),
-            "coupling_factor": float(m.coupling_factor[i]),
-            "friction": float(lin.friction[i]),
-            "uncoupled_frequencies": {
-                "wheel": _finite(a.wheel_frequency[i]),
-                "rail": float(a.rail_frequency[i]),
-            },
-            "modes": modes,
-            "exact": {
-                "growth_rates": a.exact.growth_rates[i].tolist(),
-                "frequencies": a.exact.frequencies[i].tolist(),
-            },
-            "operating_point": {
-                "squeal": bool(op.pick(op.growth_rates)[i] > 0),
-                "growth_rates": op.growth_rates[i].tolist(),
-                "frequencies": op.frequencies[i].tolist(),
-                "mode": int(op.dominant[i]) + 1,
-                "friction": float(op.friction[i]),
-                "local_slope": float(op.creep_slope[i]),
-                "static_normal_force": float(op.static_normal_force[i]),
-            },
-            "closed_form": {
-                "squeal": bool(lin.growth_rates[i].max() > 0),
-                "growth_rate": float(lin.growth_rates[i].max()),
-            },
-            "non_proportionality": _finite(a.non_proportionality[i]),
-            "optimum": {
-                "mode_angle": _finite(opt.amplification_angle[i]),
-                "coupling_factor": _finite(opt.amplification_factor[i]),
-                "decay_mode_angle": float(opt.decay_angle[i]),
-                "decay_coupling_factor": float(opt.decay_factor[i]),
-                "max_stiffness_coupling_damping": _finite(a.max_stiffness_coupling_damping[i]),
-            },
-        }
-    )
+    return {
+        "regime": REGIME_LABELS[int(m.regime[i])],
+        "coupling_effect": EFFECT_LABELS[int(a.coupling_effect[i])],
+        "discriminant": float(m.discriminant[i]),
+        "coupling_factor": float(m.coupling_factor[i]),
+        "friction": float(lin.friction[i]),
+        "uncoupled_frequencies": {
+            "wheel": _finite(a.wheel_frequency[i]),
+            "rail": float(a.rail_frequency[i]),
+        },
+        "modes": modes,
+        "exact": {
+            "growth_rates": a.exact.growth_rates[i].tolist(),
+            "frequencies": a.exact.frequencies[i].tolist(),
+        },
+        "operating_point": {
+            "squeal": bool(op.pick(op.growth_rates)[i] > 0),
+            "growth_rates": op.growth_rates[i].tolist(),
+            "frequencies": op.frequencies[i].tolist(),
+            "mode": int(op.dominant[i]) + 1,
+            "friction": float(op.friction[i]),
+            "local_slope": float(op.creep_slope[i]),
+            "static_normal_force": float(op.static_normal_force[i]),
+        },
+        "closed_form": {
+            "squeal": bool(lin.growth_rates[i].max() > 0),
+            "growth_rate": float(lin.growth_rates[i].max()),
+        },
+        "non_proportionality": _finite(a.non_proportionality[i]),
+        "optimum": {
+            "mode_angle": _finite(opt.amplification_angle[i]),
+            "coupling_factor": _finite(opt.amplification_factor[i]),
+            "decay_mode_angle": float(opt.decay_angle[i]),
+            "decay_coupling_factor": float(opt.decay_factor[i]),
+            "max_stiffness_coupling_damping": _finite(a.max_stiffness_coupling_damping[i]),
+        },
+    }

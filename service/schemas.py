@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from enum import IntEnum, IntFlag
-from typing import TYPE_CHECKING, Annotated, Any, Literal, TypeAlias
+from typing import TYPE_CHECKING, Annotated, Any, Literal, TypeAlias, get_origin
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
@@ -134,6 +134,14 @@ def _complete_case() -> dict[str, Any]:
         node = sections.setdefault(section, {"type": "object", "required": [], "properties": {}})
         node["required"].append(leaf)
         node["properties"][leaf] = {"type": "string" if leaf == "position" else "number"}
+    # The wheel's one mode, or its modes.
+    wheel = sections["wheel"]
+    single = [k for k in wheel["required"] if k != "position"]
+    wheel["required"] = ["position"]
+    wheel["anyOf"] = [
+        {"required": single, "properties": {k: _NUMBER for k in single}},
+        _given("modes", "array"),
+    ]
     # The angle of attack, or the curve geometry it is estimated from.
     operation = sections["operation"]
     operation["required"].remove("angle_of_attack")
@@ -192,8 +200,28 @@ class _Input(BaseModel):
     model_config = ConfigDict(strict=True, extra="forbid", frozen=True)
 
 
+#: Most wheel modes a case may give.
+MAX_WHEEL_MODES = 32
+#: Longest wheel mode label [characters].
+MAX_LABEL_LENGTH = 64
+#: The single mode's fields of a wheel, which wheel.modes stands instead of.
+SINGLE_MODE_FIELDS = ("mass", "damping", "stiffness", "mode_angle")
+#: The wheel's one-mode-form rule (Wheel._one_mode_form) in JSON Schema.
+_ONE_MODE_FORM: dict[str, Any] = {
+    "not": {
+        "allOf": [
+            _given("modes", "array"),
+            {"anyOf": [_given(k, "number") for k in SINGLE_MODE_FIELDS]},
+        ]
+    }
+}
+
+
 class Wheel(_Input):
-    """The squealing wheel mode (modal parameters of the axial mode)."""
+    """The squealing wheel: one axial mode (mass, damping, stiffness, mode_angle), or
+    several as ``modes``, each coupled with the rail as the paper couples its one mode."""
+
+    model_config = ConfigDict(json_schema_extra=_ONE_MODE_FORM)
 
     mass: float | None = _quantity("Wheel modal mass m_w", "kg", ge=0.1, le=1e4)
     damping: float | None = _quantity("Wheel modal damping c_w", "N·s/m", ge=0, le=1e6)
@@ -207,6 +235,27 @@ class Wheel(_Input):
         "Angle q between the wheel mode direction and the contact plane",
         " Absent: q equals the contact angle (axial wheel mode).",
     )
+    modes: list[WheelMode] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=MAX_WHEEL_MODES,
+        description=f"The wheel's axial modes, 1 to {MAX_WHEEL_MODES}, instead of the single "
+        "mode's mass, damping, stiffness and mode_angle (giving both is an error; a preset's "
+        "single mode is replaced). Each is coupled with the rail as the paper couples its one "
+        "mode, which assumes well-separated wheel modes (docs/MODEL.md §10); the answer is "
+        "that of the mode with the largest growth rate, every mode's beside it.",
+    )
+
+    @model_validator(mode="after")
+    def _one_mode_form(self) -> Wheel:
+        if self.modes is not None:
+            given = [k for k in SINGLE_MODE_FIELDS if getattr(self, k) is not None]
+            if given:
+                raise ValueError(
+                    "give the wheel either as one mode (mass, damping, stiffness, mode_angle) "
+                    f"or as modes, not both (wheel.{given[0]} with wheel.modes)"
+                )
+        return self
 
 
 class RailMode(_Input):
@@ -243,6 +292,33 @@ class Rail(_Input):
                 "give the rail either as mass/damping/stiffness or as vertical/lateral, not both"
             )
         return self
+
+
+class WheelMode(_Input):
+    """One axial mode of a wheel of several (``wheel.modes``)."""
+
+    mass: float = _quantity("Wheel modal mass m_w", "kg", ge=0.1, le=1e4, default=...)
+    damping: float = _quantity("Wheel modal damping c_w", "N·s/m", ge=0, le=1e6, default=...)
+    stiffness: float = _quantity("Wheel modal stiffness k_w", "N/m", ge=1e3, le=1e12, default=...)
+    mode_angle: float | None = _angle(
+        "Angle q between the mode's direction and the contact plane",
+        " Absent: q equals the contact angle (axial wheel mode).",
+    )
+    label: str | None = Field(
+        default=None,
+        max_length=MAX_LABEL_LENGTH,
+        description=f"The mode's name (such as (0,3,0)), at most {MAX_LABEL_LENGTH} "
+        "characters, echoed in wheel_modes.",
+    )
+    rail: Rail | None = Field(
+        default=None,
+        description="The rail's modal parameters at this mode's frequency, in either form; it "
+        "stands instead of the case's rail for this mode (merged with a preset's rail as the "
+        "case's rail would be). Absent: the case's rail.",
+    )
+
+
+Wheel.model_rebuild()  # its modes refer to WheelMode, defined after it beside Rail
 
 
 class Contact(_Input):
@@ -464,6 +540,29 @@ class Scope(_Output):
     warnings: list[ScopeIssue]
 
 
+class WheelModeResult(_Output):
+    """One wheel mode's prediction, coupled with the rail as the paper couples its one mode."""
+
+    index: int = Field(description="The mode's 1-based position in wheel.modes.")
+    label: str | None = Field(description="The mode's label, where it gives one.")
+    squeal: bool = Field(description="The mode's steady sliding state is unstable.")
+    spl: float | None = Field(description="Its sound pressure level (9) [dB]; null without one.")
+    velocity_amplitude: float | None = Field(
+        description="Its limit-cycle wheel velocity amplitude [m/s]; null without a level."
+    )
+    frequency: float = Field(
+        description="Damped frequency of its fastest exponent at the operating point [Hz]."
+    )
+    growth_rate: float = Field(
+        description="Growth rate of its fastest exponent at the operating point [1/s]."
+    )
+    regime: RegimeLabel
+    coupling_effect: EffectLabel
+    modal_damping: float = Field(
+        description="System modal damping c_si of its closed form's dominant mode [N·s/m]."
+    )
+
+
 class Prediction(_Output):
     id: str | None = Field(
         default=None, description="The case's id, where the case gives one (absent otherwise)."
@@ -508,6 +607,17 @@ class Prediction(_Output):
     )
     creep: CreepState
     scope: Scope
+    wheel_mode: int | None = Field(
+        default=None,
+        description="For a wheel given as wheel.modes: the 1-based index of its dominant mode, "
+        "the one with the largest growth rate, which every field above describes (absent for "
+        "a wheel of one mode).",
+    )
+    wheel_modes: list[WheelModeResult] | None = Field(
+        default=None,
+        description="For a wheel given as wheel.modes: every mode's answer, in the order "
+        "given (absent for a wheel of one mode).",
+    )
     inputs: dict[str, Any] | None = Field(
         default=None,
         description="With ?include=inputs: the case it was computed from, fully resolved (the "
@@ -596,6 +706,29 @@ class Stability(_Output):
     closed_form: ClosedForm
     non_proportionality: float | None = Field(description="f_np (36) [-]; null when infinite.")
     optimum: Optimum
+
+
+class WheelModeStability(Stability):
+    """One wheel mode's stability analysis."""
+
+    index: int = Field(description="The mode's 1-based position in wheel.modes.")
+    label: str | None = Field(description="The mode's label, where it gives one.")
+
+
+class WheelStability(Stability):
+    """The /stability answer: that of the wheel's (dominant) mode, and for a wheel given as
+    wheel.modes every mode's."""
+
+    wheel_mode: int | None = Field(
+        default=None,
+        description="For a wheel given as wheel.modes: the 1-based index of the mode with the "
+        "largest growth rate at the operating point, which the fields above describe (absent "
+        "for a wheel of one mode).",
+    )
+    wheel_modes: list[WheelModeStability] | None = Field(
+        default=None,
+        description="For a wheel given as wheel.modes: every mode's analysis, in order.",
+    )
 
 
 class Readiness(_Output):
@@ -703,6 +836,11 @@ class Job(_Output):
     case_id: str | None = Field(
         default=None, description="The id the case of the request gave, if any."
     )
+    wheel_mode: int | None = Field(
+        default=None,
+        description="For a wheel given as wheel.modes: the 1-based index of the mode simulated, "
+        "its dominant mode (the largest growth rate, as /predict's wheel_mode).",
+    )
     status: JobStatus
     progress: float = Field(description="Completed fraction, 0..1.")
     created_at: str
@@ -744,6 +882,9 @@ def _quantities(model: type[BaseModel], prefix: str = "") -> dict[str, tuple[str
         for sub in (info.annotation, *getattr(info.annotation, "__args__", ())):
             if isinstance(sub, type) and issubclass(sub, BaseModel):
                 found.update(_quantities(sub, f"{path}."))
+            for item in getattr(sub, "__args__", ()) if get_origin(sub) is list else ():
+                if isinstance(item, type) and issubclass(item, BaseModel):
+                    found.update(_quantities(item, f"{path}.*."))  # every item alike
         extra = info.json_schema_extra
         if isinstance(extra, dict) and "unit" in extra:
             bounds = {

@@ -15,6 +15,7 @@ from domain.simulation import (
     estimated_attempts,
     run_sample_rate,
 )
+from domain.wheel_modes import dominant_modes
 from service import case_input
 from service.body_validation import BodyValidator, validated_json
 from service.problems import ProblemError, from_validation_errors
@@ -39,7 +40,9 @@ def prepare(body: bytes) -> dict[str, Any]:
     """Validate a POST /simulate body completely; the job request to store.
 
     The stored request holds the case with its preset applied, so that a job never depends
-    on a preset's later values, and the sample rate the run will use.
+    on a preset's later values, and the sample rate the run will use. A wheel given as
+    wheel.modes is stored as its dominant mode alone (``wheel_mode``, 1-based), the mode
+    whose squeal /predict reports.
     """
     # Bounded checks first (members, syntax): the model of a body they pass costs little.
     validated_json(_REQUEST, body)
@@ -48,7 +51,17 @@ def prepare(body: bytes) -> dict[str, Any]:
     except ValidationError as exc:  # the decoders agree (tests/test_case_input.py); in case
         raise from_validation_errors(exc.errors()) from None
     case = Case.model_validate(request.model_dump(exclude={"simulation"}))
-    resolved = case_input.resolved_case(case)
+    merged = case_input.merged_cases([case], "")
+    wheel_mode = None
+    if merged.wheels is not None:
+        # A wheel of several modes: the run is of the mode that grows fastest, the one whose
+        # squeal /predict reports; any mode /predict refuses is refused here too.
+        prediction = predict(case_input.build_batch(merged))
+        require_computed(prediction, "", merged.wheels)
+        row = int(dominant_modes(prediction.growth_rate.ravel(), merged.wheels.counts)[0])
+        resolved, wheel_mode = merged.row_case(row), row + 1
+    else:
+        resolved = merged.case(0, curving=False)
     settings = request.simulation or SimulationSettings()
     batch = case_input.batch_from_stored(resolved)
     # A case /predict refuses (a statically divergent structure) is no simulation either.
@@ -75,6 +88,7 @@ def prepare(body: bytes) -> dict[str, Any]:
     return {
         "case": resolved,
         "case_id": case.id,
+        "wheel_mode": wheel_mode,
         "simulation": {**settings.model_dump(), "sample_rate": rate},
     }
 

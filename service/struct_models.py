@@ -61,7 +61,14 @@ def _translate(annotation: Any, metadata: list[Any]) -> Any:
         assert len(members) == 1, annotation
         return _translate(members[0], metadata) | None
     if origin is list:
-        return list[_translate(get_args(annotation)[0], [])]  # type: ignore[misc]
+        item: Any = list[_translate(get_args(annotation)[0], [])]  # type: ignore[misc]
+        lengths = {
+            k: getattr(m, k)
+            for m in metadata
+            for k in ("min_length", "max_length")
+            if getattr(m, k, None) is not None
+        }
+        return Annotated[item, msgspec.Meta(**lengths)] if lengths else item
     if origin is dict:
         return dict[str, Any]
     if origin is Literal:

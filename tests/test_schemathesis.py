@@ -55,6 +55,8 @@ JUSTIFIED = (
     ("POST /predict/batch", "ST201", re.compile(r"on_error=report")),
     # A CSV body is a string to the schema; its header names the fields.
     ("POST /predict/batch", "ST202", re.compile(r"Content-Type: text/csv")),
+    # So is a stream's, CSV or NDJSON: its header or its lines name the fields.
+    ("POST /predict/stream", "ST202", re.compile(r"Content-Type: (text/csv|application/x-ndjson)")),
     # DELETE /simulate/{id} cancels a job; the job stays, cancelled, until it expires.
     ("Stateful tests", "ST301", re.compile(r"DELETE /simulate/")),
 )
@@ -107,4 +109,4 @@ def test_schemathesis_finds_nothing_unjustified(tmp_path: Path) -> None:
         )
     ]
     assert not unjustified, report[-6000:]
-    assert re.search(r"Tested: (\d+)", report) and "Selected: 12/12" in report
+    assert re.search(r"Tested: (\d+)", report) and "Selected: 13/13" in report

@@ -8,32 +8,28 @@ response schema instead.
 
 from __future__ import annotations
 
-import threading
-from typing import Any, Literal
+from typing import Literal
 
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import Response
 from starlette.concurrency import run_in_threadpool
 
-from domain.batch import CaseBatch
-from domain.prediction import SquealPrediction, predict
-from domain.simulated_level import with_simulated_levels
 from service import batch_rows
-from service.batch_rows import CaseRows
-from service.case_input import input_columns
+from service.batch_answers import Level, answer_one, answered
 from service.http_io import CSV, JSON, media_type, read_body, wants
+from service.http_stream import stream_response
 from service.openapi_spec import CASE_OPERATION, problem_responses, request_body
-from service.responses import encode, prediction_records, records_csv, require_computed
+from service.prediction_stream import NDJSON, PredictionStream
+from service.problems import ProblemError
+from service.responses import encode
 from service.schemas import BatchRequest, BatchResponse, Prediction
 from service.settings import get_settings
 
 router = APIRouter(prefix="/predict", tags=["predict"])
 
 
-Level = Literal["energy_balance", "simulate"]
 Include = Literal["inputs"]
 OnError = Literal["fail", "report"]
-_SIMULATING = threading.Lock()
 _INCLUDE = Query(
     None,
     description="inputs: each result gains `inputs`, the case it was computed from, fully "
@@ -55,42 +51,8 @@ _LEVEL = Query(
 )
 
 
-def _prediction(batch: CaseBatch, level: Level, prefix: str | None) -> SquealPrediction:
-    """The prediction of a batch (its unpredictable cases a 422 unless ``prefix`` is None:
-    then the caller deals with them), with simulated levels where asked for."""
-    prediction = predict(batch)
-    if prefix is not None:
-        require_computed(prediction, prefix)
-    return _levels(prediction, batch, level)
-
-
-def _levels(prediction: SquealPrediction, batch: CaseBatch, level: Level) -> SquealPrediction:
-    if level != "simulate":
-        return prediction
-    settings = get_settings()
-    # One request's runs at a time: they use every core, and their histories are what
-    # bounds their memory.
-    with _SIMULATING:
-        return with_simulated_levels(
-            prediction,
-            batch,
-            settings.max_simulated_cases,
-            settings.max_simulated_duration,
-            settings.max_simulated_seconds,
-        )
-
-
-def _inputs(rows: CaseRows, include: Include | None) -> list[dict[str, Any]] | None:
-    if include != "inputs" or rows.merged is None:
-        return None
-    return [rows.merged.case(j) for j in range(len(rows.rows))]
-
-
 def _predict_one(body: bytes, level: Level, include: Include | None) -> bytes:
-    rows = batch_rows.read_case(body)
-    assert rows.batch is not None  # a single case is good or a problem
-    prediction = _prediction(rows.batch, level, "")
-    return encode(prediction_records(prediction, rows.ids, _inputs(rows, include))[0])
+    return encode(answer_one(body, level, include == "inputs"))
 
 
 def _predict_batch(
@@ -103,38 +65,10 @@ def _predict_batch(
     include: Include | None,
 ) -> Response:
     rows = batch_rows.read_batch(body, csv, limit, report)
-    records: list[Any] = []
-    if rows.batch is not None:
-        prediction = predict(rows.batch)
-        rows, again = rows.computed(prediction, report)
-        if again and rows.batch is not None:
-            prediction = predict(rows.batch)
-    given = _inputs(rows, include)  # of the good rows, once for the records and the CSV
-    if rows.batch is not None:
-        prediction = _levels(prediction, rows.batch, level)
-        ids = [rows.ids[i] for i in rows.rows]
-        records = prediction_records(prediction, ids, given)
-    # Each row in its place: its result, or (report) its problem.
-    placed: list[Any] = [None] * rows.size
-    for i, record in zip(rows.rows, records, strict=True):
-        placed[i] = record
+    answers = answered(rows, level, report, include == "inputs")
     if out == CSV:
-        given_ids = rows.ids if any(v is not None for v in rows.ids) else None
-        inputs: list[dict[str, Any] | None] | None = None
-        if include == "inputs":
-            inputs = [None] * rows.size
-            for i, case in zip(rows.rows, given or [], strict=True):
-                inputs[i] = case
-        errors = None
-        if report:
-            errors = [
-                rows.errors[i]["detail"] if i in rows.errors else None for i in range(rows.size)
-            ]
-        columns = input_columns(rows.merged is not None and rows.merged.curving is not None)
-        return Response(records_csv(placed, given_ids, inputs, columns, errors), media_type=CSV)
-    for i, problem in rows.errors.items():
-        placed[i] = {"id": rows.ids[i], "error": problem}
-    return Response(encode({"results": placed}), media_type=JSON)
+        return Response(answers.csv(errors=report), media_type=CSV)
+    return Response(encode({"results": answers.json()}), media_type=JSON)
 
 
 @router.post(
@@ -187,3 +121,48 @@ async def predict_batch(
         on_error == "report",
         include,
     )
+
+
+_STREAM_TYPES = {CSV: CSV, "application/csv": CSV, NDJSON: NDJSON, "application/jsonl": NDJSON}
+
+
+@router.post(
+    "/stream",
+    operation_id="predict_stream",
+    openapi_extra={
+        "requestBody": {
+            "required": True,
+            "content": {
+                CSV: {"schema": {"type": "string"}},
+                NDJSON: {"schema": {"type": "string"}},
+            },
+        }
+    },
+    responses={
+        **problem_responses(400, 408, 415, 422),
+        200: {
+            "content": {
+                CSV: {"schema": {"type": "string"}},
+                NDJSON: {"schema": {"type": "string"}},
+            }
+        },
+    },
+    response_class=Response,
+)
+async def predict_stream(request: Request, include: Include | None = _INCLUDE) -> Response:
+    """A network's cases as one stream of any length: CSV (dotted columns, as /predict/batch)
+    or NDJSON (application/x-ndjson, one case per line), answered in the same format row for
+    row, chunked, block by block in constant memory.
+
+    Every bad row is answered in its place, as with ``?on_error=report``: NDJSON
+    ``{id, error}``, CSV an ``error`` column; its problem names it ``cases.N`` (N its row in
+    the stream, from 0) and by its line. The analytical level only (no ?amplitude=simulate).
+    A stream whose header or first block is refused is the request's problem; one that
+    breaks later (a stalled sender, a row of more than 1 MB) ends with a row holding it."""
+    raw = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    kind = _STREAM_TYPES.get(raw)
+    if kind is None:
+        raise ProblemError(415, f"Content-Type {raw!r} is not accepted; send {CSV} or {NDJSON}.")
+    stream = PredictionStream(kind == CSV, include == "inputs")
+    response: Response = await stream_response(request, stream, kind)
+    return response

@@ -51,6 +51,7 @@ def job_model(job: Job, history: bool = True) -> JobModel:
         {
             **_times(job),
             "case_id": job.request.get("case_id"),
+            "wheel_mode": job.request.get("wheel_mode"),
             "result": result,
             "error": job.error,
             "expires_at": expires,

@@ -1,0 +1,147 @@
+"""The HTTP side of a prediction stream: the request's chunks in, the answer out, both at
+once, in memory that does not depend on the stream's length or on the client.
+
+HTTP/1.1 clients (httpx, requests, curl's plain uploads) send the whole request body before
+they read any of the response; a server that answered block by block straight into the
+connection would then stall on a full socket buffer while the client stalls on its upload.
+So the answer of each block goes to a :class:`Spool`, a temporary file, which a second task
+sends on as fast as the client reads: a client that reads while it sends keeps the file
+empty, one that reads only afterwards costs disk (the answer's size), never memory.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import tempfile
+from collections.abc import AsyncIterator
+from typing import Any
+
+from fastapi import Request
+from fastapi.responses import StreamingResponse
+from starlette.concurrency import run_in_threadpool
+from starlette.types import Receive, Scope, Send
+
+from service.prediction_stream import PredictionStream
+from service.problems import ProblemError
+from service.settings import get_settings
+
+#: Most bytes sent at a time [B].
+SEND_BYTES = 1 << 20
+
+
+class Spool:
+    """Bytes between the task that makes them and the one that sends them, in a temporary
+    file (emptied whenever the sender has caught up)."""
+
+    def __init__(self) -> None:
+        self._file: Any = tempfile.TemporaryFile()  # noqa: SIM115 (closed by chunks())
+        self._read = 0
+        self._written = 0
+        self._more = asyncio.Event()
+        self.closed = False
+
+    def write(self, data: bytes) -> None:
+        self._file.seek(self._written)
+        self._file.write(data)
+        self._written += len(data)
+        self._more.set()
+
+    def close(self) -> None:
+        """No more bytes will come."""
+        self.closed = True
+        self._more.set()
+
+    async def chunks(self) -> AsyncIterator[bytes]:
+        """The bytes, as they are written, until the spool is closed and read to its end."""
+        try:
+            while True:
+                if self._read < self._written:
+                    self._file.flush()
+                    self._file.seek(self._read)
+                    data = self._file.read(min(SEND_BYTES, self._written - self._read))
+                    self._read += len(data)
+                    if self._read == self._written:  # caught up: start the file afresh
+                        self._file.seek(0)
+                        self._file.truncate()
+                        self._read = self._written = 0
+                    yield data
+                elif self.closed:
+                    return
+                else:
+                    self._more.clear()
+                    await self._more.wait()
+        finally:
+            self._file.close()
+
+
+class _DuplexStreamingResponse(StreamingResponse):
+    """A streaming response sent while the request's body still arrives.
+
+    Starlette's StreamingResponse listens for a disconnect by reading the request's
+    messages, which here are the stream's rows; this one leaves them to the task that reads
+    the stream (a disconnect ends it, and then the answer).
+    """
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        await self.stream_response(send)
+
+
+async def _answers(request: Request, stream: PredictionStream) -> AsyncIterator[bytes]:
+    """The answer of each block of the request's stream as soon as the block is whole; 408
+    where no data arrives for the settings' body_timeout."""
+    seconds = get_settings().body_timeout
+    chunks = request.stream().__aiter__()
+    while True:
+        try:
+            async with asyncio.timeout(seconds):
+                chunk = await anext(chunks)
+        except StopAsyncIteration:
+            break
+        except TimeoutError:
+            raise ProblemError(
+                408, f"No data arrived for {seconds:g} s (SQUEAL_BODY_TIMEOUT)."
+            ) from None
+        for block in stream.splitter.feed(chunk):
+            yield await run_in_threadpool(stream.answer, block)
+    for block in stream.splitter.close():
+        yield await run_in_threadpool(stream.answer, block)
+
+
+async def _produce(answers: AsyncIterator[bytes], stream: PredictionStream, spool: Spool) -> None:
+    """Every answer into the spool; a stream that breaks once the answer has begun (the
+    status is sent) ends with a row holding its problem."""
+    try:
+        async for part in answers:
+            spool.write(part)
+    except ProblemError as exc:
+        spool.write(stream.problem_row(exc))
+    finally:
+        spool.close()
+
+
+async def _sent(spool: Spool, producer: asyncio.Task[None]) -> AsyncIterator[bytes]:
+    try:
+        async for chunk in spool.chunks():
+            yield chunk
+    finally:
+        if not producer.done():  # the client went away: stop reading and answering
+            producer.cancel()
+        await asyncio.gather(producer, return_exceptions=True)
+
+
+async def stream_response(request: Request, stream: PredictionStream, media_type: str) -> Any:
+    """The response of a prediction stream. Its first block is answered before the response
+    begins, so that a refused header or first block is the request's problem."""
+    answers = _answers(request, stream)
+    try:
+        first = await anext(answers)
+    except StopAsyncIteration:
+        raise ProblemError(
+            422,
+            "cases: the stream holds no case.",
+            [{"field": "cases", "message": "empty", "type": "too_short"}],
+        ) from None
+    spool = Spool()
+    spool.write(first)
+    producer = asyncio.create_task(_produce(answers, stream, spool))
+    return _DuplexStreamingResponse(_sent(spool, producer), media_type=media_type)
