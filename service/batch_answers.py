@@ -13,8 +13,9 @@ from domain.batch import CaseBatch
 from domain.prediction import SquealPrediction, predict
 from domain.simulated_level import with_simulated_levels
 from service.batch_rows import CaseRows, read_case
-from service.case_input import input_columns
-from service.responses import prediction_records, records_csv, require_computed
+from service.case_input import WheelRows, input_columns
+from service.csv_answers import prediction_csv
+from service.responses import prediction_records, require_computed
 from service.settings import get_settings
 
 Level = Literal["energy_balance", "simulate"]
@@ -40,18 +41,28 @@ def with_levels(prediction: SquealPrediction, batch: CaseBatch, level: Level) ->
 
 @dataclass(frozen=True)
 class Answers:
-    """Every request row's answer in its place: a record, or (a bad row) None and its
-    problem in ``rows.errors``."""
+    """Every request row's answer in its place: the good rows' prediction, and each bad
+    row's problem in ``rows.errors``."""
 
     rows: CaseRows  #: the rows after the domain (its unpredictable rows among the errors)
-    records: list[Any | None]  #: every request row's record (None for a bad row)
-    inputs: list[dict[str, Any] | None] | None  #: every row's resolved case, where asked for
+    prediction: SquealPrediction | None  #: of the good rows (None where there is none)
+    inputs: list[dict[str, Any]] | None  #: the good rows' resolved cases, where asked for
+
+    @property
+    def _wheels(self) -> WheelRows | None:
+        return self.rows.merged.wheels if self.rows.merged is not None else None
 
     def json(self) -> list[Any]:
         """The ``results`` of a JSON answer: records, and ``{id, error}`` in bad rows' places."""
-        placed = list(self.records)
-        for i, problem in self.rows.errors.items():
-            placed[i] = {"id": self.rows.ids[i], "error": problem}
+        rows = self.rows
+        placed: list[Any] = [None] * rows.size
+        if self.prediction is not None:
+            ids = [rows.ids[i] for i in rows.rows]
+            records = prediction_records(self.prediction, ids, self.inputs, self._wheels)
+            for i, record in zip(rows.rows, records, strict=True):
+                placed[i] = record
+        for i, problem in rows.errors.items():
+            placed[i] = {"id": rows.ids[i], "error": problem}
         return placed
 
     def csv(
@@ -70,17 +81,26 @@ class Answers:
         rows = self.rows
         if ids is None:
             ids = any(v is not None for v in rows.ids)
-        if inputs is None and self.inputs is not None:
-            inputs = input_columns(rows.merged)
+        placed_inputs: list[dict[str, Any] | None] | None = None
+        if self.inputs is not None:
+            if inputs is None:
+                inputs = input_columns(rows.merged)
+            placed_inputs = [None] * rows.size
+            for i, case in zip(rows.rows, self.inputs, strict=True):
+                placed_inputs[i] = case
         problems = None
         if errors:
             problems = [
                 rows.errors[i]["detail"] if i in rows.errors else None for i in range(rows.size)
             ]
-        return records_csv(
-            self.records,
+        every = len(rows.rows) == rows.size
+        return prediction_csv(
+            self.prediction,
+            self._wheels,
+            None if every else rows.rows,
+            rows.size,
             rows.ids if ids else None,
-            self.inputs if inputs is not None else None,
+            placed_inputs,
             inputs or (),
             problems,
             modes,
@@ -102,28 +122,18 @@ def answer_one(body: bytes, level: Level = "energy_balance", include_inputs: boo
 
 
 def answered(rows: CaseRows, level: Level, report: bool, include_inputs: bool) -> Answers:
-    """Predict a batch's good rows in one domain call (cases × wheel modes) and place each
-    answer; with ``report`` a row the domain cannot compute becomes a problem in its place,
-    without it the request's 422."""
-    records: list[Any | None] = [None] * rows.size
-    given: list[dict[str, Any]] | None = None
-    if rows.batch is not None:
+    """Predict a batch's good rows in one domain call (cases × wheel modes); with ``report``
+    a row the domain cannot compute becomes a problem in its place, without it the
+    request's 422."""
+    if rows.batch is None:
+        return Answers(rows, None, [] if include_inputs else None)
+    prediction = predict(rows.batch)
+    rows, again = rows.computed(prediction, report)
+    if rows.batch is None or rows.merged is None:
+        return Answers(rows, None, [] if include_inputs else None)
+    if again:
         prediction = predict(rows.batch)
-        rows, again = rows.computed(prediction, report)
-        if again and rows.batch is not None:
-            prediction = predict(rows.batch)
-    if rows.batch is not None and rows.merged is not None:
-        merged = rows.merged
-        if include_inputs:
-            given = [merged.case(j) for j in range(len(rows.rows))]
-        prediction = with_levels(prediction, rows.batch, level)
-        ids = [rows.ids[i] for i in rows.rows]
-        found = prediction_records(prediction, ids, given, merged.wheels)
-        for i, record in zip(rows.rows, found, strict=True):
-            records[i] = record
-    inputs: list[dict[str, Any] | None] | None = None
+    given = None
     if include_inputs:
-        inputs = [None] * rows.size
-        for i, case in zip(rows.rows, given or [], strict=True):
-            inputs[i] = case
-    return Answers(rows, records, inputs)
+        given = [rows.merged.case(j) for j in range(len(rows.rows))]
+    return Answers(rows, with_levels(prediction, rows.batch, level), given)

@@ -9,7 +9,7 @@ name each row by its line (the header is line 1) and its column.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -22,8 +22,8 @@ from service.body_validation import batch_items, check_members, model_errors, va
 from service.case_input import (
     BATCH_DECODER,
     BATCH_VALIDATOR,
-    CASE_LIST,
     CASE_VALIDATOR,
+    MODES,
     CsvRows,
     MergedCases,
     WheelRows,
@@ -33,7 +33,9 @@ from service.case_input import (
     merge_presets,
     merged_cases,
     read_columns,
+    take,
 )
+from service.csv_cases import csv_cases, with_case
 from service.problems import MAX_REPORTED_ERRORS, ProblemError, from_validation_errors
 from service.responses import row_field, unpredictable_errors
 from service.schemas import MAX_ID_LENGTH, Case
@@ -125,30 +127,53 @@ def read_batch(body: bytes, csv: bool, limit: int, report: bool) -> CaseRows:
         cases, errors = _json_items(body, limit, report)
     check_count(len(cases), limit)
     ids = [_json_id(c) for c in cases]
-    return _merged(cases, ids, errors, None, report)
+
+    def merge(rows: list[int]) -> MergedCases:
+        items = [cases[i] for i in rows]
+        return merge_presets([c.preset for c in items], read_columns(items), PREFIX, numbers=rows)
+
+    return _merged(merge, len(cases), ids, errors, None, report)
 
 
 def _read_csv(parsed: CsvRows, limit: int, report: bool) -> CaseRows:
-    rows, lines = parsed.rows, parsed.lines
-    check_count(len(rows), limit)
+    lines = parsed.lines
+    check_count(len(parsed.cells), limit)
     errors = {i: problem.body() for i, problem in parsed.errors.items()}
-    try:
-        cases: list[Any] = msgspec.convert(rows, CASE_LIST)
-    except msgspec.ValidationError:
-        cases = []
-        found: list[Any] = []
-        for i, row in enumerate(rows):
-            case, row_errors = CASE_VALIDATOR.python_item(row, ("cases", i))
-            cases.append(case)
-            if row_errors and report:
-                errors[i] = _row_problem(from_validation_errors(row_errors), lines)
-            found += row_errors
-            if not report and len(found) >= MAX_REPORTED_ERRORS:
-                break
-        if found and not report:
-            raise from_validation_errors(found) from None
-    ids = [_text_id(row.get("id")) for row in rows]
-    return _merged(cases, ids, errors, lines, report)
+    cases = csv_cases(parsed)
+    found: list[Any] = []
+    for i in cases.doubtful:  # the models decide these rows, and word their errors
+        if i in parsed.errors:
+            continue
+        try:
+            nested = parsed.nested(i)
+        except ProblemError as exc:  # a gap in its wheel modes
+            if not report:
+                raise (from_validation_errors(found) if found else exc) from None
+            errors[i] = exc.body()
+            continue
+        case, row_errors = CASE_VALIDATOR.python_item(nested, ("cases", i))
+        if not row_errors:
+            with_case(cases, i, case)
+            continue
+        if report:
+            errors[i] = _row_problem(from_validation_errors(row_errors), lines)
+        found += row_errors
+        if not report and len(found) >= MAX_REPORTED_ERRORS:
+            break
+    if found and not report:
+        raise from_validation_errors(found) from None
+    ids = [_text_id(v) for v in cases.ids]
+
+    def merge(rows: list[int]) -> MergedCases:
+        if len(rows) == len(parsed.cells):  # every row: the columns as they are
+            return merge_presets(cases.presets, dict(cases.columns), PREFIX, numbers=rows)
+        columns: dict[str, Any] = {p: take(c, rows) for p, c in cases.columns.items() if p != MODES}
+        modes = cases.columns[MODES]
+        columns[MODES] = modes.subset(rows) if modes is not None else None
+        presets = [cases.presets[i] for i in rows]
+        return merge_presets(presets, columns, PREFIX, numbers=rows)
+
+    return _merged(merge, len(parsed.cells), ids, errors, lines, report)
 
 
 def _json_items(body: bytes, limit: int, report: bool) -> tuple[list[Any], dict[int, Any]]:
@@ -201,43 +226,44 @@ def _text_id(value: Any) -> str | None:
 
 
 def _merged(
-    cases: Sequence[Any],
+    merge: Callable[[list[int]], MergedCases],
+    size: int,
     ids: list[str | None],
     errors: dict[int, dict[str, Any]],
     lines: list[int] | None,
     report: bool,
 ) -> CaseRows:
-    """Merge the presets of the good rows; with ``report`` a row that fails to merge (an
-    unknown preset, a missing field) becomes an error in its place."""
-    good = [i for i in range(len(cases)) if i not in errors]
+    """Merge the presets of the good rows (``merge`` merges the rows it is given); with
+    ``report`` a row that fails to merge (an unknown preset, a missing field) becomes an
+    error in its place."""
+    good = [i for i in range(size) if i not in errors]
     merged: MergedCases | None = None
     try:
-        merged = _merge(cases, good) if good else None
+        merged = merge(good) if good else None
     except ProblemError:
         if not report:
             raise
         errors = dict(errors)
         for i in list(good):
             try:
-                _merge(cases, [i], alone=True)
+                _alone(merge, i)
             except ProblemError as exc:
                 errors[i] = _row_problem(exc, lines)
         good = [i for i in good if i not in errors]
-        merged = _merge(cases, good) if good else None
+        merged = merge(good) if good else None
     if not good or merged is None:
         return CaseRows(None, None, [], ids, errors, lines)
     return CaseRows(build_batch(merged), merged, good, ids, errors, lines)
 
 
-def _merge(cases: Sequence[Any], rows: list[int], alone: bool = False) -> MergedCases:
-    """Merge the presets of ``rows``; ``alone``: one row of a report, whose unknown preset is
-    its own error rather than the request's 404."""
-    items = [cases[i] for i in rows]
+def _alone(merge: Callable[[list[int]], MergedCases], row: int) -> None:
+    """Merge one row of a report, whose unknown preset is its own error rather than the
+    request's 404."""
     try:
-        return merge_presets([c.preset for c in items], read_columns(items), PREFIX, numbers=rows)
+        merge([row])
     except ProblemError as exc:
-        if exc.status == 404 and alone:  # an unknown preset: name the row's field
-            field = f"{PREFIX}{rows[0]}.preset"
+        if exc.status == 404:  # an unknown preset: name the row's field
+            field = f"{PREFIX}{row}.preset"
             raise ProblemError(
                 422,
                 f"{field}: {exc.detail}",

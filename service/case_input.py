@@ -24,7 +24,7 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import cache
-from operator import attrgetter
+from operator import attrgetter, itemgetter
 from typing import Any, get_args
 
 import msgspec
@@ -118,7 +118,7 @@ def _attribute(objects: list[Any] | None, name: str, n: int) -> list[Any] | None
     return None if column[0] is None and column.count(None) == n else column
 
 
-def read_columns(items: Sequence[Any]) -> dict[str, list[Any]]:
+def read_columns(items: Sequence[Any]) -> dict[str, Any]:
     """Column per leaf of case objects (models or structs; ``None`` where absent)."""
     n = len(items)
     objects: dict[str, list[Any] | None] = {"": list(items)}
@@ -134,10 +134,51 @@ def read_columns(items: Sequence[Any]) -> dict[str, list[Any]]:
         else:
             for p, name in zip(paths, names, strict=True):
                 columns[p] = list(map(attrgetter(name), found))
-    out = {p: columns[p] for p in LEAVES}
+    out: dict[str, Any] = {p: columns[p] for p in LEAVES}
     wheels = objects["wheel"]
-    out[MODES] = (_attribute(wheels, "modes", n) if wheels is not None else None) or [None] * n
+    modes = _attribute(wheels, "modes", n) if wheels is not None else None
+    out[MODES] = None if modes is None else _mode_columns(modes)
     return out
+
+
+@dataclass(frozen=True)
+class ModeColumns:
+    """The wheel modes of cases, column by column: how many each case gives (0: none, it
+    has the wheel's single mode), and for each position in wheel.modes a column per leaf of
+    a mode (:data:`MODE_LEAVES`; None where absent or beyond a case's modes)."""
+
+    counts: list[int]
+    leaves: list[dict[str, list[Any]]]
+
+    def subset(self, keep: Sequence[int]) -> ModeColumns | None:
+        counts = [self.counts[i] for i in keep]
+        if not any(counts):
+            return None
+        most = max(counts)
+        return ModeColumns(
+            counts,
+            [{p: take(c, keep) for p, c in leaves.items()} for leaves in self.leaves[:most]],
+        )
+
+
+def _mode_columns(modes: list[Any]) -> ModeColumns:
+    """The columns of the wheel modes of case objects (each a list of mode objects or None)."""
+    counts = [0 if m is None else len(m) for m in modes]
+    leaves = []
+    for k in range(max(counts)):
+        of_k = [m[k] if m is not None and k < len(m) else None for m in modes]
+        columns: dict[str, list[Any]] = {}
+        for path in MODE_LEAVES:
+            keys = path.split(".")
+            column = []
+            for mode in of_k:
+                node = mode
+                for key in keys:
+                    node = getattr(node, key) if node is not None else None
+                column.append(node)
+            columns[path] = column
+        leaves.append(columns)
+    return ModeColumns(counts, leaves)
 
 
 def _objects() -> tuple[tuple[str, str, str, tuple[str, ...]], ...]:
@@ -187,7 +228,7 @@ def _preset(name: str | None) -> _Preset:
     if name is None:
         return _Preset({}, (None,) * 6, False)
     columns = read_columns([preset(name)])
-    leaves = {p: col[0] for p, col in columns.items() if col[0] is not None}
+    leaves = {p: columns[p][0] for p in LEAVES if columns[p][0] is not None}
     flat = tuple(leaves.get(p) for p in RAIL_FLAT)
     directional = any(p in leaves for p in RAIL_DIRECTIONAL)
     rail = tuple(leaves.get(p) for p in RAIL_DIRECTIONAL) if directional else flat + flat
@@ -234,8 +275,11 @@ class WheelRows:
         )
 
 
-def _take(column: list[Any], rows: Sequence[int]) -> list[Any]:
-    return [column[r] for r in rows]
+def take(column: list[Any], rows: Sequence[int]) -> list[Any]:
+    """The entries ``rows`` of a column, in that order."""
+    if len(rows) < 2:
+        return [column[r] for r in rows]
+    return list(itemgetter(*rows)(column))
 
 
 @dataclass(frozen=True)
@@ -260,8 +304,8 @@ class MergedCases:
     def subset(self, keep: Sequence[int]) -> MergedCases:
         """The cases at positions ``keep``, in that order."""
         rows = keep if self.wheels is None else self.wheels.rows(keep)
-        columns = {p: _take(c, rows) for p, c in self.columns.items()}
-        curving = {p: _take(c, rows) for p, c in self.curving.items()} if self.curving else None
+        columns = {p: take(c, rows) for p, c in self.columns.items()}
+        curving = {p: take(c, rows) for p, c in self.curving.items()} if self.curving else None
         wheels = None if self.wheels is None else self.wheels.subset(keep)
         return MergedCases(columns, len(rows), self.complete, curving, wheels)
 
@@ -316,50 +360,42 @@ class MergedCases:
 
 
 def _mode_rows(
-    presets: Sequence[str | None], columns: dict[str, list[Any]], numbers: Sequence[int]
+    presets: Sequence[str | None], columns: dict[str, Any], numbers: Sequence[int]
 ) -> tuple[list[str | None], dict[str, list[Any]], list[int], WheelRows]:
     """A row per wheel mode of each case that gives ``wheel.modes`` (the case's leaves, the
     mode's own in place of the wheel's single mode, its rail in place of the case's); the
     presets, columns and case numbers of the rows, and where they sit."""
-    modes = columns[MODES]
-    counts = [1 if m is None else len(m) for m in modes]
+    modes: ModeColumns = columns[MODES]
+    counts = [max(k, 1) for k in modes.counts]
     owner = [i for i, k in enumerate(counts) for _ in range(k)]
-    rows = {p: _take(c, owner) for p, c in columns.items() if p != MODES}
-    labels: list[str | None] = []
-    own_rail: list[bool] = []
-    r = 0
-    for m in modes:
-        if m is None:
-            labels.append(None)
-            own_rail.append(False)
-            r += 1
-            continue
-        for mode in m:
-            rows["wheel.mass"][r] = mode.mass
-            rows["wheel.damping"][r] = mode.damping
-            rows["wheel.stiffness"][r] = mode.stiffness
+    rows = {p: take(c, owner) for p, c in columns.items() if p != MODES}
+    labels: list[str | None] = [None] * len(owner)
+    own_rail = [False] * len(owner)
+    starts = mode_starts(counts).tolist()
+    for k, leaves in enumerate(modes.leaves):
+        cases = [i for i, n in enumerate(modes.counts) if n > k]
+        at = [starts[i] + k for i in cases]
+        for path, name in zip(_MODE_OWN, SINGLE_MODE_FIELDS, strict=True):
+            column, target = leaves[name], rows[path]
+            for i, r in zip(cases, at, strict=True):
+                target[r] = column[i]
+        angles = rows["wheel.mode_angle"]
+        for r in at:
             # NaN, not None: absent means the domain's default q = θ_c, never a preset's q.
-            angle = mode.mode_angle
-            rows["wheel.mode_angle"][r] = math.nan if angle is None else angle
-            labels.append(mode.label)
-            own_rail.append(mode.rail is not None)
-            if mode.rail is not None:
-                for path, value in _rail_leaves(mode.rail).items():
+            if angles[r] is None:
+                angles[r] = math.nan
+        label = leaves["label"]
+        for i, r in zip(cases, at, strict=True):
+            labels[r] = label[i]
+        rail = [leaves[path] for path in _RAIL_LEAVES]
+        for i, r in zip(cases, at, strict=True):
+            given = [column[i] for column in rail]
+            if given.count(None) != len(given):
+                own_rail[r] = True
+                for path, value in zip(_RAIL_LEAVES, given, strict=True):
                     rows[path][r] = value
-            r += 1
-    wheels = WheelRows(counts, [m is not None for m in modes], labels, own_rail)
-    return _take(list(presets), owner), rows, [numbers[i] for i in owner], wheels
-
-
-def _rail_leaves(rail: Any) -> dict[str, Any]:
-    """Every rail leaf of a rail object (None where absent), as the case's leaves."""
-    out: dict[str, Any] = {}
-    for path in _RAIL_LEAVES:
-        node = rail
-        for key in path.split(".")[1:]:
-            node = getattr(node, key) if node is not None else None
-        out[path] = node
-    return out
+    wheels = WheelRows(counts, [k > 0 for k in modes.counts], labels, own_rail)
+    return take(list(presets), owner), rows, [numbers[i] for i in owner], wheels
 
 
 def _where(prefix: str, i: int) -> str:
@@ -382,7 +418,7 @@ def merge_presets(
     """
     n = len(presets)
     wheels = None
-    if columns[MODES].count(None) != n:
+    if columns.get(MODES) is not None:
         numbered = range(n) if numbers is None else numbers
         presets, columns, numbers, wheels = _mode_rows(presets, columns, numbered)
         n = len(presets)
@@ -634,19 +670,48 @@ MAX_CSV_CELL = 256
 
 @dataclass(frozen=True)
 class CsvRows:
-    """The rows of a CSV body as nested case objects, and the line each is on (the header
-    is line 1)."""
+    """The rows of a CSV body: the header, each row's cells and the line it starts on (the
+    header is line 1)."""
 
-    rows: list[dict[str, Any]]
+    header: list[str]
+    cells: list[list[str]]  #: each row's cells as read (a row that failed: [])
     lines: list[int]
-    #: Rows that are not cases as they stand (wheel modes with a gap), each with its
-    #: problem; such a row is its id alone in ``rows``.
+    #: Rows that are not cases as they stand (a wrong number of cells, a value in a column
+    #: without a name), each with its problem (only where asked to report them).
     errors: dict[int, ProblemError] = field(default_factory=dict)
 
+    def nested(self, i: int) -> dict[str, Any]:
+        """Row ``i`` as a nested case object; dotted column names (``wheel.mass``), an empty
+        cell absent; wheel modes as the list ``wheel.modes`` (422 for a gap in it)."""
+        nested: dict[str, Any] = {}
+        for column, cell in zip(self.header, self.cells[i], strict=True):
+            cell = cell.strip()
+            if not cell or not column:
+                continue
+            *heads, leaf = column.split(".")
+            node = nested
+            for head in heads:
+                node = node.setdefault(head, {})
+            node[leaf] = _csv_value(column, cell)
+        _listed_modes(nested, self.header, self.lines[i])
+        return nested
 
-def csv_rows(body: bytes, limit: int | None = None) -> CsvRows:
-    """One nested case object per row; dotted column names (``wheel.mass``); an empty cell
-    is absent, and so is a column without a name (a trailing comma).
+    @property
+    def rows(self) -> list[dict[str, Any]]:
+        """Every row as a nested case object (a row that is none: its id alone)."""
+        out = []
+        for i in range(len(self.cells)):
+            try:
+                out.append(self.nested(i) if i not in self.errors else {})
+            except ProblemError:
+                out.append({})
+        return out
+
+
+def csv_rows(body: bytes, limit: int | None = None, report: bool = False) -> CsvRows:
+    """The rows of a CSV body, their cells as read; a column without a name (a trailing
+    comma) is left out. With ``report`` a row that cannot be a case (a wrong number of
+    cells, a value in a column without a name) is an error of its own, else the request's.
 
     The header is measured before anything is parsed, and every cell is bounded, so that a
     body of a million columns or one huge cell is refused at once, in constant memory; rows
@@ -666,7 +731,7 @@ def csv_rows(body: bytes, limit: int | None = None) -> CsvRows:
     csv.field_size_limit(MAX_CSV_CELL)  # the csv module's own bound, process-wide
     reader = csv.reader(io.StringIO(text))
     try:
-        return _rows(reader, limit)
+        return _rows(reader, limit, report)
     except csv.Error as exc:  # a cell longer than MAX_CSV_CELL, a stray NUL
         raise ProblemError(
             400,
@@ -707,11 +772,10 @@ def _header(reader: Any) -> list[str]:
     return header
 
 
-def _rows(reader: Any, limit: int | None) -> CsvRows:
+def _rows(reader: Any, limit: int | None, report: bool) -> CsvRows:
     header = _header(reader)
-    paths = [column.split(".") for column in header]
-    modes = any(h.startswith(f"{MODES}.") for h in header)
-    rows: list[dict[str, Any]] = []
+    unnamed = [k for k, h in enumerate(header) if not h]
+    rows: list[list[str]] = []
     lines: list[int] = []
     errors: dict[int, ProblemError] = {}
     blank = 0
@@ -731,30 +795,25 @@ def _rows(reader: Any, limit: int | None) -> CsvRows:
             raise ProblemError(
                 413, f"cases: more than {limit} CSV rows; the limit is {limit} per request."
             )
+        problem = None
         if len(row) != len(header):
-            raise ProblemError(
+            problem = ProblemError(
                 400, f"CSV line {line} has {len(row)} cells; the header has {len(header)}."
             )
-        nested: dict[str, Any] = {}
-        for column, path, cell in zip(header, paths, row, strict=True):
-            cell = cell.strip()
-            if not cell:
-                continue
-            if not column:
-                raise ProblemError(422, f"CSV line {line}: a column without a name holds {cell!r}.")
-            node = nested
-            for head in path[:-1]:
-                node = node.setdefault(head, {})
-            node[path[-1]] = _csv_value(column, cell)
-        if modes:
-            try:
-                _listed_modes(nested, header, line)
-            except ProblemError as exc:
-                errors[len(rows)] = exc
-                nested = {"id": nested["id"]} if "id" in nested else {}
-        rows.append(nested)
+        else:
+            held = next((row[k].strip() for k in unnamed if row[k].strip()), None)
+            if held is not None:
+                problem = ProblemError(
+                    422, f"CSV line {line}: a column without a name holds {held!r}."
+                )
+        if problem is not None:
+            if not report:
+                raise problem
+            errors[len(rows)] = problem
+            row = []
+        rows.append(row)
         lines.append(line)
-    return CsvRows(rows, lines, errors)
+    return CsvRows(header, rows, lines, errors)
 
 
 def _listed_modes(nested: dict[str, Any], header: list[str], line: int) -> None:

@@ -101,8 +101,12 @@ _STREAM_CHUNK = 1 << 20
 def _predict_stream(args: argparse.Namespace) -> int:
     """``--csv FILE`` / ``--ndjson FILE``: the stream's answer on stdout, as /predict/stream
     gives it, block by block ('-' reads stdin)."""
+    from service import allocator
     from service.prediction_stream import PredictionStream, stream_lines
     from service.problems import ProblemError
+
+    allocator.tune_memory_allocator()  # as the service runs: a network is its batches
+    allocator.tune_garbage_collector()
 
     if args.file or args.preset or args.set:
         raise CliError("--csv and --ndjson take the cases from their file alone")

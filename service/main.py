@@ -66,6 +66,7 @@ def create_app() -> FastAPI:
         return Readiness(status="ready", workers_ready_at=iso(since) or "")
 
     openapi_spec.install(app)
+    allocator.tune_garbage_collector()  # last: the app's own objects are start-up's too
     return app
 
 

@@ -21,8 +21,9 @@ from service import batch_rows
 from service.batch_answers import answered
 from service.body_validation import readable
 from service.case_input import CURVING, DOMAIN_LEAVES, MODE_LEAVES, MODES
+from service.csv_answers import prediction_csv
 from service.problems import ProblemError
-from service.responses import encode, records_csv
+from service.responses import encode
 
 CSV = "text/csv"
 NDJSON = "application/x-ndjson"
@@ -153,8 +154,11 @@ class PredictionStream:
             return encode({"error": problem.body()}) + b"\n"
         layout = self._csv_layout()
         inputs = layout["inputs"]
-        return records_csv(
-            [None],
+        return prediction_csv(
+            None,
+            None,
+            None,
+            1,
             [None] if layout["ids"] else None,
             [None] if inputs is not None else None,
             inputs or (),

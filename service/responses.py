@@ -7,7 +7,7 @@ Formatting only: every number comes from :mod:`domain.prediction` or
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from operator import attrgetter
 from typing import Any
 
@@ -112,10 +112,6 @@ def _nullable(a: np.ndarray[Any, Any]) -> list[float | None]:
     return [v if math.isfinite(v) else None for v in a.tolist()]
 
 
-def _labels(codes: np.ndarray[Any, Any], table: dict[int, str]) -> list[str]:
-    return [table[c] for c in codes.tolist()]
-
-
 _PredictionStruct = struct_for(Prediction, omit_defaults=True)
 _ModeStruct = struct_for(WheelModeResult)
 _Creep = struct_for(CreepState)
@@ -138,48 +134,70 @@ def _warnings(flags: int) -> list[Any]:
     return found
 
 
-def _wheel_records(p: SquealPrediction, records: list[Any], wheels: WheelRows) -> list[Any]:
-    """One record per case of rows that are wheel modes: the dominant mode's record, with
-    every mode's answer beside it where the case gives wheel.modes."""
-    counts = wheels.counts
-    dominant = dominant_modes(p.growth_rate.ravel(), counts).tolist()
-    modes = [
-        _ModeStruct(
-            index=0,
-            label=label,
-            squeal=sq,
-            spl=spl,
-            velocity_amplitude=A,
-            frequency=fr,
-            growth_rate=gr,
-            regime=rg,
-            coupling_effect=ce,
-            modal_damping=md,
-        )
-        for label, sq, spl, A, fr, gr, rg, ce, md in zip(
-            wheels.labels,
-            p.squeal.tolist(),
-            _nullable(p.spl),
-            _nullable(p.velocity_amplitude),
-            p.frequency.tolist(),
-            p.growth_rate.tolist(),
-            _labels(p.regime, REGIME_LABELS),
-            _labels(p.coupling_effect, EFFECT_LABELS),
-            p.modal_damping.tolist(),
-            strict=True,
-        )
-    ]
-    out = []
-    for start, k, given, row in zip(wheels.starts, counts, wheels.given, dominant, strict=True):
-        record = records[row]
-        if given:
-            mine = modes[start : start + k]
-            for j, mode in enumerate(mine):
-                mode.index = j + 1
-            record.wheel_mode = row - start + 1
-            record.wheel_modes = mine
-        out.append(record)
-    return out
+#: Each wheel mode's result fields (``wheel_modes.0.spl``), the index aside (the position
+#: in the column's name is the index).
+MODE_FIELDS = tuple(f for f in WheelModeResult.model_fields if f != "index")
+
+
+#: Where each result field comes from: its kind, the prediction's array and, for a code, the
+#: labels of its values. Kinds: ``number``; ``nullable`` (null where not finite); ``bool``;
+#: ``int``; ``label`` (a code's label, null where the table has none); ``flags`` (a scope
+#: warning flag word). The one mapping from the domain's arrays to the answer's fields: the
+#: JSON records (:func:`prediction_columns`) and the CSV columns (:mod:`service.csv_answers`)
+#: are both made from it.
+FIELD_SOURCES: dict[str, tuple[str, Callable[[SquealPrediction], Any], dict[int, str] | None]] = {
+    "squeal": ("bool", attrgetter("squeal"), None),
+    "spl": ("nullable", attrgetter("spl"), None),
+    "velocity_amplitude": ("nullable", attrgetter("velocity_amplitude"), None),
+    "amplitude_source": ("label", attrgetter("amplitude_source"), AMPLITUDE_SOURCE_LABELS),
+    "velocity_amplitude_taylor": ("nullable", attrgetter("velocity_amplitude_taylor"), None),
+    "frequency": ("number", attrgetter("frequency"), None),
+    "growth_rate": ("number", attrgetter("growth_rate"), None),
+    "mode": ("int", attrgetter("mode"), None),
+    "closed_form.squeal": ("bool", attrgetter("closed_form_squeal"), None),
+    "closed_form.growth_rate": ("number", attrgetter("closed_form_growth_rate"), None),
+    "regime": ("label", attrgetter("regime"), REGIME_LABELS),
+    "coupling_effect": ("label", attrgetter("coupling_effect"), EFFECT_LABELS),
+    "modal_damping": ("number", attrgetter("modal_damping"), None),
+    "creep.friction": ("number", attrgetter("friction"), None),
+    "creep.nominal_creepage": ("number", attrgetter("nominal_creepage"), None),
+    "creep.slip_slope": ("number", attrgetter("slip_slope"), None),
+    "creep.sliding_slope": ("number", attrgetter("sliding_slope"), None),
+    "creep.local_slope": ("number", attrgetter("local_slope"), None),
+    "scope.within_creep_model": ("bool", attrgetter("within_creep_model"), None),
+    "scope.amplitude_status": ("label", attrgetter("amplitude_status"), AMPLITUDE_STATUS_LABELS),
+    "scope.non_proportionality": ("nullable", attrgetter("non_proportionality"), None),
+    "scope.reverse_sliding_limit": ("number", attrgetter("reverse_sliding_limit"), None),
+    "scope.warnings": ("flags", attrgetter("warnings"), None),
+}
+
+
+def _as_list(kind: str, values: Any, labels: dict[int, str] | None) -> list[Any]:
+    if kind == "nullable":
+        return _nullable(values)
+    if kind == "label":
+        assert labels is not None
+        return [labels.get(c) for c in values.tolist()]
+    found: list[Any] = values.tolist()
+    return found
+
+
+def prediction_columns(p: SquealPrediction) -> dict[str, list[Any]]:
+    """Every result field of a /predict record, a column of Python values per prediction row
+    (None where the record has null), by :data:`FIELD_SOURCES`; ``scope.warnings`` as flag
+    words."""
+    return {
+        field: _as_list(kind, get(p), labels)
+        for field, (kind, get, labels) in FIELD_SOURCES.items()
+    }
+
+
+def dominant_rows(p: SquealPrediction, wheels: WheelRows | None) -> list[int] | None:
+    """The prediction row of each case (its dominant wheel mode); None: a row per case."""
+    if wheels is None:
+        return None
+    rows: list[int] = dominant_modes(p.growth_rate.ravel(), wheels.counts).tolist()
+    return rows
 
 
 def prediction_records(
@@ -195,32 +213,7 @@ def prediction_records(
     With ``wheels``, the prediction's rows are wheel modes (:class:`WheelRows`): a case's
     record is that of its dominant mode (:func:`domain.wheel_modes.dominant_modes`), and a
     case that gives wheel.modes has ``wheel_mode`` and every mode's ``wheel_modes``."""
-    columns = zip(
-        p.squeal.tolist(),
-        _nullable(p.spl),
-        _nullable(p.velocity_amplitude),
-        [AMPLITUDE_SOURCE_LABELS.get(code) for code in p.amplitude_source.tolist()],
-        _nullable(p.velocity_amplitude_taylor),
-        p.frequency.tolist(),
-        p.growth_rate.tolist(),
-        p.mode.tolist(),
-        p.closed_form_squeal.tolist(),
-        p.closed_form_growth_rate.tolist(),
-        _labels(p.regime, REGIME_LABELS),
-        _labels(p.coupling_effect, EFFECT_LABELS),
-        p.modal_damping.tolist(),
-        p.friction.tolist(),
-        p.nominal_creepage.tolist(),
-        p.slip_slope.tolist(),
-        p.sliding_slope.tolist(),
-        p.local_slope.tolist(),
-        p.within_creep_model.tolist(),
-        _labels(p.amplitude_status, AMPLITUDE_STATUS_LABELS),
-        _nullable(p.non_proportionality),
-        p.reverse_sliding_limit.tolist(),
-        p.warnings.tolist(),
-        strict=True,
-    )
+    found = prediction_columns(p)
     P, C, S, F = _PredictionStruct, _Creep, _Scope, _ClosedForm
     records = [
         P(
@@ -275,10 +268,29 @@ def prediction_records(
             fnp,
             lim,
             w,
-        ) in columns
+        ) in zip(*found.values(), strict=True)
     ]
-    if wheels is not None:
-        records = _wheel_records(p, records, wheels)
+    dominant = dominant_rows(p, wheels)
+    if wheels is not None and dominant is not None:
+        modes = [
+            _ModeStruct(index=0, label=label, **dict(zip(MODE_FIELDS[1:], values, strict=True)))
+            for label, *values in zip(
+                wheels.labels, *(found[f] for f in MODE_FIELDS[1:]), strict=True
+            )
+        ]
+        placed = []
+        for start, k, given, row in zip(
+            wheels.starts, wheels.counts, wheels.given, dominant, strict=True
+        ):
+            record = records[row]
+            if given:
+                mine = modes[start : start + k]
+                for j, mode in enumerate(mine):
+                    mode.index = j + 1
+                record.wheel_mode = row - start + 1
+                record.wheel_modes = mine
+            placed.append(record)
+        records = placed
     # Set afterwards, and only where given: two more keywords per record would cost a
     # batch of 10,000 half as much again.
     if ids is not None:
@@ -286,8 +298,8 @@ def prediction_records(
             if case_id is not None:
                 record.id = case_id
     if inputs is not None:
-        for record, given in zip(records, inputs, strict=True):
-            record.inputs = given
+        for record, given_inputs in zip(records, inputs, strict=True):
+            record.inputs = given_inputs
     return records
 
 
@@ -299,19 +311,11 @@ def encode(content: Any) -> bytes:
     return _ENCODER.encode(content)
 
 
-#: Fields of a record that are not result columns: the id and the inputs have columns of
-#: their own, before the results, and the wheel modes after them.
-_NOT_RESULTS = frozenset({"id", "inputs", "wheel_mode", "wheel_modes"})
-#: Each wheel mode's result columns (``wheel_modes.0.spl``; the position is the index).
-MODE_COLUMNS = tuple(f for f in WheelModeResult.model_fields if f != "index")
-_MODE_GETTERS = [attrgetter(f) for f in MODE_COLUMNS]
-
-
 def _csv_columns(model: type[BaseModel], prefix: str = "") -> list[str]:
     out: list[str] = []
     for name, info in model.model_fields.items():
-        if name in _NOT_RESULTS:
-            continue
+        if name in ("id", "inputs", "wheel_mode", "wheel_modes"):
+            continue  # columns of their own: the id and inputs first, the wheel modes last
         sub = info.annotation
         if isinstance(sub, type) and issubclass(sub, BaseModel):
             out += _csv_columns(sub, f"{name}.")
@@ -320,131 +324,11 @@ def _csv_columns(model: type[BaseModel], prefix: str = "") -> list[str]:
     return out
 
 
-#: The CSV columns: the fields of :class:`service.schemas.Prediction`, nested ones dotted.
+#: The CSV result columns: the fields of :class:`service.schemas.Prediction`, nested ones
+#: dotted.
 CSV_COLUMNS = tuple(_csv_columns(Prediction))
-
-
-_GETTERS = [attrgetter(column) for column in CSV_COLUMNS[:-1]]
-if CSV_COLUMNS[-1] != "scope.warnings":
-    raise ImportError("records_csv writes the scope warnings as the last column")
-
-
-def records_csv(
-    records: Sequence[Any | None],
-    ids: Sequence[str | None] | None = None,
-    inputs: Sequence[dict[str, Any] | None] | None = None,
-    input_columns: Sequence[str] = (),
-    errors: Sequence[str | None] | None = None,
-    modes: int | None = None,
-    header: bool = True,
-) -> bytes:
-    """Flatten records to CSV with dotted columns: booleans as true/false, absent numbers as
-    empty cells, numbers as Python writes them (as the csv module would), the warnings as
-    ';'-joined codes.
-
-    With ``ids``, an ``id`` column first; with ``inputs``, the columns ``input_columns`` of
-    each case's inputs next (as ``inputs.wheel.mass``); where cases give several wheel
-    modes, ``wheel_mode`` and the columns of ``modes`` modes (``wheel_modes.0.spl``; default:
-    the most a record has) after the results; with ``errors``, an ``error`` column last,
-    holding a failed row's problem detail (its record is None and its result cells are
-    empty). Texts are quoted where they need it (RFC 4180). ``header=False`` leaves the
-    header line out (the blocks of a stream after its first).
-
-    Column by column rather than through the csv module: no number, label or code needs
-    quoting, and one pass per column is about twice as fast as the module's row writer.
-    """
-    names: list[str] = []
-    columns: list[list[str]] = []
-    if ids is not None:
-        names.append("id")
-        columns.append([_text_cell(v) for v in ids])
-    if inputs is not None:
-        for path in input_columns:
-            keys = path.split(".")
-            names.append(f"inputs.{path}")
-            is_text = keys[-1] in ("label", "position")
-            columns.append(
-                [(_text_cell if is_text else _cell)(_leaf(given, keys)) for given in inputs]
-            )
-    names += CSV_COLUMNS
-    whole = None not in records
-    for get in _GETTERS:
-        values = map(get, records) if whole else (None if r is None else get(r) for r in records)
-        columns.append(
-            [
-                "" if v is None else "true" if v is True else "false" if v is False else str(v)
-                for v in values
-            ]
-        )
-    # The warning lists are shared between records of the same flags: join each once.
-    joined: dict[int, str] = {}
-    codes = []
-    for record in records:
-        if record is None:
-            codes.append("")
-            continue
-        warnings = record.scope.warnings
-        text = joined.get(id(warnings))
-        if text is None:
-            text = joined[id(warnings)] = ";".join(w.code for w in warnings)
-        codes.append(text)
-    columns.append(codes)
-    if modes is None:
-        modes = max(
-            (len(r.wheel_modes) for r in records if r is not None and r.wheel_modes), default=0
-        )
-    if modes:
-        names.append("wheel_mode")
-        columns.append(
-            ["" if r is None or r.wheel_mode is None else str(r.wheel_mode) for r in records]
-        )
-        for k in range(modes):
-            of_k = [
-                None
-                if r is None or not r.wheel_modes or len(r.wheel_modes) <= k
-                else r.wheel_modes[k]
-                for r in records
-            ]
-            for name, get in zip(MODE_COLUMNS, _MODE_GETTERS, strict=True):
-                names.append(f"wheel_modes.{k}.{name}")
-                is_text = name == "label"
-                columns.append(
-                    [
-                        "" if m is None else _text_cell(get(m)) if is_text else _cell(get(m))
-                        for m in of_k
-                    ]
-                )
-    if errors is not None:
-        names.append("error")
-        columns.append([_text_cell(e) for e in errors])
-    lines = [",".join(names)] if header else []
-    lines += map(",".join, zip(*columns, strict=True))
-    return ("\n".join(lines) + "\n").encode() if lines else b""
-
-
-def _cell(v: Any) -> str:
-    return "" if v is None else "true" if v is True else "false" if v is False else str(v)
-
-
-def _text_cell(text: str | None) -> str:
-    """A text cell, quoted where it holds a comma, a quote or a line break."""
-    if text is None:
-        return ""
-    if any(c in text for c in ',"\r\n'):
-        return '"' + text.replace('"', '""') + '"'
-    return text
-
-
-def _leaf(nested: dict[str, Any] | None, keys: list[str]) -> Any:
-    node: Any = nested
-    for key in keys:
-        if isinstance(node, list):  # wheel.modes: the key is the position
-            node = node[int(key)] if int(key) < len(node) else None
-        elif isinstance(node, dict):
-            node = node.get(key)
-        else:
-            return None
-    return node if not isinstance(node, dict | list) else None
+if tuple(FIELD_SOURCES) != CSV_COLUMNS or not set(MODE_FIELDS[1:]) <= set(FIELD_SOURCES):
+    raise ImportError("service.schemas.Prediction and the records' fields disagree")
 
 
 def _finite(x: Any) -> float | None:
