@@ -1,6 +1,8 @@
-"""Benchmark of the analytical path: domain throughput, /predict latency, /predict/batch.
+"""Benchmark of the analytical path: domain throughput, /predict latency, /predict/batch,
+a network through /predict/stream.
 
-Run: ``make bench`` (or ``.venv/bin/python bench/predict.py``). Starts a real uvicorn
+Run: ``make bench`` (or ``.venv/bin/python bench/predict.py``; ``--network`` for the network
+run alone). Starts a real uvicorn
 (``squeal serve``) on a free loopback port for the HTTP figures and stops it afterwards.
 Prints a Markdown table for the README.
 """
@@ -31,7 +33,7 @@ from domain.parameters import MEEHAN2020  # noqa: E402
 from domain.prediction import predict  # noqa: E402
 from service.allocator import tune_memory_allocator  # noqa: E402
 
-GOALS = {"domain": 1_000_000, "batch": 50_000, "p50_ms": 5.0}
+GOALS = {"domain": 1_000_000, "batch": 50_000, "p50_ms": 5.0, "network": 50_000}
 
 
 def machine() -> str:
@@ -249,7 +251,113 @@ def http_figures() -> dict[str, float]:
         }
 
 
+#: Wheel modes of the network's curves: Table 1's (0,2,0) and two stiffer ones.
+NETWORK_MODES = "74.5,103,3.57e9,60,50,8e9,55,400,1.6e10"
+
+
+def network_csv(n: int, seed: int = 0) -> bytes:
+    """A network of ``n`` curves as an asset system holds them: an id, the curve's radius
+    (60 m to 2 km) and its bogie's wheelbase, three wheel modes each."""
+    rng = np.random.default_rng(seed)
+    radius = rng.uniform(60, 2000, n)
+    wheelbase = rng.choice([1.8, 2.5, 2.6], n)
+    head = "id,preset,operation.curve_radius,operation.wheelbase," + ",".join(
+        f"wheel.modes.{k}.{f}" for k in range(3) for f in ("mass", "damping", "stiffness")
+    )
+    rows = "".join(
+        f"curve-{i:06d},meehan2020,{r:.1f},{b},{NETWORK_MODES}\n"
+        for i, (r, b) in enumerate(zip(radius, wheelbase, strict=True))
+    )
+    return (head + "\n" + rows).encode()
+
+
+def _status(pid: int, key: str) -> int:
+    """A /proc/<pid>/status size [B] (VmRSS: resident now, VmHWM: the peak so far)."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith(key + ":"):
+            return int(line.split()[1]) * 1024
+    raise RuntimeError(f"no {key}")
+
+
+def network_figures() -> dict[str, float]:
+    """A network through /predict/stream as CSV over loopback: curves/s of the whole
+    exchange (send, answer, receive every byte), best of 3 alternate runs beside the same
+    curves as ten /predict/batch requests; the server's resident memory after a first block
+    and its peak after 100,000 and then 300,000 curves (before any batch request)."""
+    small, large = network_csv(100_000), network_csv(300_000, seed=1)
+    head = small[: small.index(b"\n") + 1]
+    lines = small[len(head) :].splitlines(keepends=True)
+    batches = [head + b"".join(lines[k : k + 10_000]) for k in range(0, 100_000, 10_000)]
+    csv_type = {"content-type": "text/csv"}
+    with (
+        serving(quiet=True) as server,
+        httpx.Client(base_url=f"http://127.0.0.1:{server.port}", timeout=600) as client,
+    ):
+
+        def streamed(body: bytes) -> tuple[float, int]:
+            t = time.perf_counter()
+            size = 0
+            with client.stream("POST", "/predict/stream", content=body, headers=csv_type) as r:
+                assert r.status_code == 200
+                for chunk in r.iter_bytes():
+                    size += len(chunk)
+            return time.perf_counter() - t, size
+
+        def batched() -> float:
+            t = time.perf_counter()
+            for body in batches:
+                r = client.post("/predict/batch", content=body, headers=csv_type)
+                assert r.status_code == 200, r.text[:300]
+            return time.perf_counter() - t
+
+        streamed(network_csv(5_000, seed=2))  # warm: one block
+        before = _status(server.pid, "VmRSS")
+        streamed(small)
+        peak_small = _status(server.pid, "VmHWM")
+        large_seconds, _ = streamed(large)
+        peak_large = _status(server.pid, "VmHWM")
+        batched()  # warm
+        stream_times, batch_times = [], []
+        for _ in range(3):
+            seconds, size = streamed(small)
+            stream_times.append(seconds)
+            batch_times.append(batched())
+    return {
+        "stream": 100_000 / min(stream_times),
+        "batches": 100_000 / min(batch_times),
+        "answer_mb": size / 1e6,
+        "body_mb": len(small) / 1e6,
+        "large": 300_000 / large_seconds,
+        "rss_before_mb": before / 1e6,
+        "growth_small_mb": (peak_small - before) / 1e6,
+        "growth_large_mb": (peak_large - before) / 1e6,
+    }
+
+
+def network_table(n: dict[str, float]) -> None:
+    ok = lambda good: "yes" if good else "**no**"  # noqa: E731
+    print(
+        f"| network: 100,000 curves (curve geometry, 3 wheel modes) through `/predict/stream` "
+        f"as CSV over loopback ({n['body_mb']:.0f} MB in, {n['answer_mb']:.0f} MB out), best of "
+        f"3 | {n['stream']:,.0f} curves/s (the same curves as ten 10,000-row `/predict/batch` "
+        f"requests, alternating: {n['batches']:,.0f} curves/s) | >= 50,000 | "
+        f"{ok(n['stream'] >= GOALS['network'])} |"
+    )
+    print(
+        f"| network: server RSS growth over its {n['rss_before_mb']:.0f} MB at rest, peak "
+        f"after 100,000 / after 300,000 curves ({n['large']:,.0f} curves/s) | "
+        f"{n['growth_small_mb']:.0f} MB / {n['growth_large_mb']:.0f} MB | < 200 MB whatever "
+        f"the length | {ok(max(n['growth_small_mb'], n['growth_large_mb']) < 200)} |"
+    )
+
+
 def main() -> None:
+    if "--network" in sys.argv[1:]:
+        print(f"Machine: {machine()}\n")
+        print("| measure | result | goal | met |")
+        print("|---|---|---|---|")
+        network_table(network_figures())
+        return
     d = domain_figures()
     h = http_figures()
     ok = lambda good: "yes" if good else "**no**"  # noqa: E731
@@ -287,6 +395,7 @@ def main() -> None:
         f"| `/predict/batch`, 10,000 CSV rows (preset + 2 columns) | "
         f"{h['batch_csv']:,.0f} cases/s | | |"
     )
+    network_table(network_figures())
 
 
 if __name__ == "__main__":

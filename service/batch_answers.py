@@ -13,7 +13,7 @@ from domain.batch import CaseBatch
 from domain.prediction import SquealPrediction, predict
 from domain.simulated_level import with_simulated_levels
 from service.batch_rows import CaseRows, read_case
-from service.case_input import WheelRows, input_columns
+from service.case_input import WheelRows, merged_input_columns
 from service.csv_answers import prediction_csv
 from service.responses import prediction_records, require_computed
 from service.settings import get_settings
@@ -84,7 +84,7 @@ class Answers:
         placed_inputs: list[dict[str, Any] | None] | None = None
         if self.inputs is not None:
             if inputs is None:
-                inputs = input_columns(rows.merged)
+                inputs = merged_input_columns(rows.merged)
             placed_inputs = [None] * rows.size
             for i, case in zip(rows.rows, self.inputs, strict=True):
                 placed_inputs[i] = case

@@ -71,9 +71,11 @@ class CaseRows:
             return self, False
         wheels = self.merged.wheels if self.merged is not None else None
         # A case fails by its first mode that fails (every row, where no case gives modes).
-        cases: dict[int, int] = {}
-        for row in failed:
-            cases.setdefault(row if wheels is None else wheels.located(row)[0], row)
+        if wheels is None:
+            cases = {row: row for row in failed}
+        else:
+            owners, at = np.unique(wheels.owner[failed], return_index=True)
+            cases = {int(c): failed[int(f)] for c, f in zip(owners, at, strict=True)}
         failed = list(cases.values())
         if not report:  # the first MAX_REPORTED_ERRORS, as every problem of many rows
             failed = failed[:MAX_REPORTED_ERRORS]
@@ -109,12 +111,17 @@ class CaseRows:
         )
 
 
-def read_batch(body: bytes, csv: bool, limit: int, report: bool) -> CaseRows:
-    """The rows of a batch body (``{"cases": [...]}``, or CSV with dotted columns)."""
+def read_batch(
+    body: bytes,
+    csv: bool,
+    limit: int,
+    report: bool,
+    excluded: dict[int, dict[str, Any]] | None = None,
+) -> CaseRows:
+    """The rows of a batch body (``{"cases": [...]}``, or CSV with dotted columns);
+    ``excluded``: JSON rows already known bad (a stream's lines), their problems."""
     if csv:
-        parsed = csv_rows(body, limit)
-        if parsed.errors and not report:
-            raise next(iter(parsed.errors.values()))
+        parsed = csv_rows(body, limit, report)
         try:
             return _read_csv(parsed, limit, report)
         except ProblemError as exc:
@@ -122,9 +129,10 @@ def read_batch(body: bytes, csv: bool, limit: int, report: bool) -> CaseRows:
     check_members(body, Case, limit)
     try:
         cases: list[Any] = BATCH_DECODER.decode(body).cases
-        errors: dict[int, dict[str, Any]] = {}
+        errors: dict[int, dict[str, Any]] = dict(excluded or {})
     except (msgspec.DecodeError, RecursionError):  # msgspec.ValidationError included
         cases, errors = _json_items(body, limit, report)
+        errors = {**errors, **(excluded or {})}
     check_count(len(cases), limit)
     ids = [_json_id(c) for c in cases]
 

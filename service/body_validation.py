@@ -20,17 +20,19 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable, Sequence
+from functools import cache
 from typing import Any, get_args, get_origin
 
 import msgspec
 from pydantic import BaseModel, TypeAdapter, ValidationError
 
 from service.problems import MAX_REPORTED_ERRORS, ProblemError, from_validation_errors
-from service.struct_models import struct_for
+from service.struct_models import lengths, struct_for
 
 Loc = tuple[str | int, ...]
 
 
+@cache  # a model's fields are fixed: counted once
 def _fields(model: type[BaseModel]) -> int:
     """Fields of a model, those of the models it nests included (a list of models counts
     as its one field: see :func:`_lists`)."""
@@ -43,6 +45,7 @@ def _fields(model: type[BaseModel]) -> int:
     return count
 
 
+@cache
 def _lists(model: type[BaseModel]) -> dict[str, int]:
     """Field name → most fields of a bounded list of models the model (or a model it nests)
     holds under that name (``modes``: 32 wheel modes written out in full)."""
@@ -54,9 +57,9 @@ def _lists(model: type[BaseModel]) -> dict[str, int]:
                     found[key] = max(found.get(key, 0), most)
             elif get_origin(sub) is list:
                 item = get_args(sub)[0]
-                longest = [m.max_length for m in info.metadata if hasattr(m, "max_length")]
+                longest = lengths(info.metadata).get("max_length")
                 if isinstance(item, type) and issubclass(item, BaseModel) and longest:
-                    found[name] = max(found.get(name, 0), longest[0] * (_fields(item) + 1))
+                    found[name] = max(found.get(name, 0), longest * (_fields(item) + 1))
     return found
 
 

@@ -23,7 +23,7 @@ import io
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from functools import cache
+from functools import cache, cached_property
 from operator import attrgetter, itemgetter
 from typing import Any, get_args
 
@@ -37,7 +37,6 @@ from domain.parameters import PRESETS
 from domain.wheel_modes import mode_starts
 from service.body_validation import (
     BodyValidator,
-    validated_json,
 )
 from service.problems import MAX_REPORTED_ERRORS, ProblemError, from_validation_errors
 from service.schemas import MAX_WHEEL_MODES, SINGLE_MODE_FIELDS, BatchRequest, Case, WheelMode
@@ -248,16 +247,26 @@ class WheelRows:
     labels: list[str | None]  #: each row's mode label
     own_rail: list[bool]  #: each row's mode gives a rail of its own
 
-    @property
+    @cached_property
+    def positions(self) -> list[int]:
+        """Each row's position in its case's wheel.modes (0 for a case that gives none)."""
+        return [k for n in self.counts for k in range(n)]
+
+    @cached_property
     def starts(self) -> list[int]:
         """The first row of each case."""
         starts: list[int] = mode_starts(self.counts).tolist()
         return starts
 
+    @cached_property
+    def owner(self) -> np.ndarray[Any, Any]:
+        """The case of each row."""
+        return np.repeat(np.arange(len(self.counts)), self.counts)
+
     def located(self, row: int) -> tuple[int, int | None]:
         """The case of a row, and its mode's position in the case's wheel.modes (None for a
         case that gives none)."""
-        case = int(np.searchsorted(mode_starts(self.counts), row, side="right")) - 1
+        case = int(self.owner[row])
         return case, (row - self.starts[case] if self.given[case] else None)
 
     def rows(self, keep: Sequence[int]) -> list[int]:
@@ -265,7 +274,10 @@ class WheelRows:
         starts = self.starts
         return [r for i in keep for r in range(starts[i], starts[i] + self.counts[i])]
 
-    def subset(self, keep: Sequence[int]) -> WheelRows:
+    def subset(self, keep: Sequence[int]) -> WheelRows | None:
+        """The wheels of the cases ``keep``; None where none of them gives wheel.modes."""
+        if not any(self.given[i] for i in keep):
+            return None
         rows = self.rows(keep)
         return WheelRows(
             [self.counts[i] for i in keep],
@@ -325,10 +337,8 @@ class MergedCases:
             nested["rail"] = self._nested(shared, (), False)["rail"]
         modes = []
         for r in rows:
-            own = self._nested(r, (), False)
+            own = self.row_case(r)
             mode = {k: v for k, v in own["wheel"].items() if k in SINGLE_MODE_FIELDS}
-            if not math.isfinite(mode.get("mode_angle", 0.0)):
-                del mode["mode_angle"]  # absent: the domain's default
             if w.labels[r] is not None:
                 mode["label"] = w.labels[r]
             if w.own_rail[r]:
@@ -341,8 +351,9 @@ class MergedCases:
         """Row ``row`` as a case of one wheel mode (its domain leaves)."""
         nested = self._nested(row, (), False)
         wheel = nested.get("wheel", {})
+        # A mode's NaN angle stands for an absent one (_mode_rows): the domain's default.
         if not math.isfinite(wheel.get("mode_angle", 0.0)):
-            del wheel["mode_angle"]  # absent: the domain's default
+            del wheel["mode_angle"]
         return nested
 
     def _nested(self, row: int, leave_out: Sequence[str], curving: bool) -> dict[str, Any]:
@@ -460,7 +471,13 @@ def merge_presets(
                 complete.add(path)
         merged[path] = column
     merged.update(_merge_rail(groups, bases, columns, flat, directional, complete))
-    missing = _missing(merged, complete, flat, prefix, numbers)
+    rail_of = None
+    if wheels is not None:
+        rail_of = [
+            f"{MODES}.{k}." if own else ""
+            for own, k in zip(wheels.own_rail, wheels.positions, strict=True)
+        ]
+    missing = _missing(merged, complete, flat, prefix, numbers, rail_of)
     if missing:
         raise ProblemError(422, f"{missing[0]['field']}: {missing[0]['message']}", missing[:50])
     return MergedCases(
@@ -539,9 +556,11 @@ def _missing(
     flat: list[bool],
     prefix: str,
     numbers: Sequence[int] | None,
+    rail_of: Sequence[str] | None = None,
 ) -> list[dict[str, str]]:
     """Every required leaf still absent: the non-rail leaves leaf by leaf, then the rail case
-    by case (a contact-direction rail under its own leaf names)."""
+    by case (a contact-direction rail under its own leaf names; a wheel mode's own rail
+    under the mode's, ``rail_of[i]`` being ``wheel.modes.K.`` for such a row)."""
     errors: list[dict[str, str]] = []
 
     named: set[str] = set()  # a case of several wheel modes misses a field once
@@ -561,14 +580,19 @@ def _missing(
     rail = [p for p in RAIL_DIRECTIONAL if p in REQUIRED and p not in complete]
     if rail:
         for i in range(len(flat)):
+            owner = rail_of[i] if rail_of is not None else ""
             if flat[i]:
                 for leaf in RAIL_FLAT:
                     if merged[_FIRST_OF_FLAT[leaf]][i] is None:
-                        add(i, leaf, "Field required with the rail given in the contact direction")
+                        add(
+                            i,
+                            owner + leaf,
+                            "Field required with the rail given in the contact direction",
+                        )
             else:
                 for p in rail:
                     if merged[p][i] is None:
-                        add(i, p, "Field required")
+                        add(i, owner + p, "Field required")
     return errors
 
 
@@ -595,10 +619,6 @@ def build_batch(merged: MergedCases) -> CaseBatch:
 
 def merged_cases(items: Sequence[Any], prefix: str) -> MergedCases:
     return merge_presets([c.preset for c in items], read_columns(items), prefix)
-
-
-def _batch_of(items: Sequence[Any], prefix: str) -> CaseBatch:
-    return build_batch(merged_cases(items, prefix))
 
 
 # ------------------------------------------------------------------ entry points
@@ -629,27 +649,15 @@ def _validated(parse: Any, body: Any) -> Any:
         raise from_validation_errors(exc.errors()) from None
 
 
-def case_from_json(body: bytes) -> CaseBatch:
-    """One case body to the domain's batch of one."""
-    return _batch_of([validated_json(CASE_VALIDATOR, body)], "")
-
-
 def batch_from_cases(cases: Sequence[Case], prefix: str = "cases.") -> CaseBatch:
     """Validated case models to the domain's batch."""
     return build_batch(merged_cases(cases, prefix))
 
 
 def batch_from_stored(case: dict[str, Any]) -> CaseBatch:
-    """A stored case (a job's request, as :func:`resolved_case` wrote it, or an earlier
-    release did) to the domain's batch of one, validated again."""
+    """A stored case (a job's request, as :func:`service.simulation_request.prepare` wrote
+    it, or an earlier release did) to the domain's batch of one, validated again."""
     return batch_from_cases([_validated(CASE_ADAPTER.validate_python, case)], prefix="")
-
-
-def resolved_case(case: Case) -> dict[str, Any]:
-    """The case with its preset applied, as a nested object of domain leaves (the rail as
-    vertical + lateral modes, the angle of attack estimated from any curve geometry): what a
-    job stores, so that it never depends on a preset's later values."""
-    return merged_cases([case], "").case(0, curving=False)
 
 
 def _csv_value(column: str, text: str) -> Any:
@@ -693,19 +701,8 @@ class CsvRows:
             for head in heads:
                 node = node.setdefault(head, {})
             node[leaf] = _csv_value(column, cell)
-        _listed_modes(nested, self.header, self.lines[i])
+        _listed_modes(nested, self.header, self.lines[i], i)
         return nested
-
-    @property
-    def rows(self) -> list[dict[str, Any]]:
-        """Every row as a nested case object (a row that is none: its id alone)."""
-        out = []
-        for i in range(len(self.cells)):
-            try:
-                out.append(self.nested(i) if i not in self.errors else {})
-            except ProblemError:
-                out.append({})
-        return out
 
 
 def csv_rows(body: bytes, limit: int | None = None, report: bool = False) -> CsvRows:
@@ -816,7 +813,7 @@ def _rows(reader: Any, limit: int | None, report: bool) -> CsvRows:
     return CsvRows(header, rows, lines, errors)
 
 
-def _listed_modes(nested: dict[str, Any], header: list[str], line: int) -> None:
+def _listed_modes(nested: dict[str, Any], header: list[str], line: int, row: int) -> None:
     """A row's ``wheel.modes.<k>`` objects as the list ``wheel.modes``, numbered from 0
     without gaps (a mode whose cells are all empty ends the list)."""
     wheel = nested.get("wheel")
@@ -837,7 +834,7 @@ def _listed_modes(nested: dict[str, Any], header: list[str], line: int) -> None:
             f"CSV line {line}, column {column}: {message}.",
             [
                 {
-                    "field": column,
+                    "field": f"cases.{row}.{column}",
                     "message": message,
                     "type": "mode_gap",
                     "line": str(line),
@@ -849,16 +846,21 @@ def _listed_modes(nested: dict[str, Any], header: list[str], line: int) -> None:
     wheel["modes"] = [found[str(k)] for k in numbers]
 
 
-def input_columns(merged: MergedCases | None) -> tuple[str, ...]:
+def input_columns(curving: bool, modes: int) -> tuple[str, ...]:
     """The leaves of resolved cases, as CSV columns of their inputs: the domain's, then the
-    curve geometry where a case gives it, then each wheel mode's (``wheel.modes.0.mass``)
-    up to the most modes a case gives."""
-    columns = DOMAIN_LEAVES
-    if merged is not None and merged.curving is not None:
-        columns += CURVING
-    if merged is not None and merged.wheels is not None:
-        most = max(
-            k for k, given in zip(merged.wheels.counts, merged.wheels.given, strict=True) if given
-        )
-        columns += tuple(f"{MODES}.{k}.{leaf}" for k in range(most) for leaf in MODE_LEAVES)
-    return columns
+    curve geometry (``curving``), then each of ``modes`` wheel modes' leaves
+    (``wheel.modes.0.mass``)."""
+    columns = DOMAIN_LEAVES + (CURVING if curving else ())
+    return columns + tuple(f"{MODES}.{k}.{leaf}" for k in range(modes) for leaf in MODE_LEAVES)
+
+
+def merged_input_columns(merged: MergedCases | None) -> tuple[str, ...]:
+    """:func:`input_columns` of merged cases: the curve geometry where a case gives it, the
+    most wheel modes a case gives."""
+    if merged is None:
+        return input_columns(False, 0)
+    most = 0
+    if merged.wheels is not None:
+        given = zip(merged.wheels.counts, merged.wheels.given, strict=True)
+        most = max((k for k, g in given if g), default=0)
+    return input_columns(merged.curving is not None, most)

@@ -18,12 +18,12 @@ import types
 from dataclasses import dataclass
 from typing import Any, Literal, Union, get_args, get_origin
 
-import annotated_types
 import numpy as np
 from pydantic import BaseModel
 
 from service.case_input import LEAVES, MODE_LEAVES, MODES, CsvRows, ModeColumns, read_columns
 from service.schemas import Case
+from service.struct_models import after_validators, bounds, lengths
 
 
 @dataclass(frozen=True)
@@ -46,21 +46,16 @@ def _field(annotation: Any, info: Any) -> _Field | None:
     if get_origin(kind) is Literal:
         return _Field("text", choices=frozenset(get_args(kind)), required=info.is_required())
     if kind is str:
-        longest = [m.max_length for m in info.metadata if isinstance(m, annotated_types.MaxLen)]
-        return _Field("text", longest=longest[0] if longest else None, required=info.is_required())
+        longest = lengths(info.metadata).get("max_length")
+        return _Field("text", longest=longest, required=info.is_required())
     if kind is float:
-        bounds = {
-            k: getattr(m, k)
-            for m in info.metadata
-            for k in ("gt", "ge", "lt", "le")
-            if hasattr(m, k)
-        }
+        found = bounds(info.metadata)
         return _Field(
             "number",
-            low=bounds.get("gt", bounds.get("ge", -math.inf)),
-            high=bounds.get("lt", bounds.get("le", math.inf)),
-            low_open="gt" in bounds,
-            high_open="lt" in bounds,
+            low=found.get("gt", found.get("ge", -math.inf)),
+            high=found.get("lt", found.get("le", math.inf)),
+            low_open="gt" in found,
+            high_open="lt" in found,
             required=info.is_required(),
         )
     return None
@@ -89,8 +84,8 @@ def _tree(model: type[BaseModel], path: str = "") -> _Object:
                 break
             if get_origin(sub) is list:
                 item = get_args(sub)[0]
-                longest = [m.max_length for m in info.metadata if hasattr(m, "max_length")]
-                lists[name] = tuple(_tree(item, f"{where}.{k}") for k in range(longest[0]))
+                longest = lengths(info.metadata)["max_length"]
+                lists[name] = tuple(_tree(item, f"{where}.{k}") for k in range(longest))
                 break
         else:
             found = _field(info.annotation, info)
@@ -101,14 +96,6 @@ def _tree(model: type[BaseModel], path: str = "") -> _Object:
 
 
 _CASE = _tree(Case)
-
-
-def _checks(model: type[BaseModel]) -> list[Any]:
-    return [
-        d.func
-        for d in model.__pydantic_decorators__.model_validators.values()
-        if d.info.mode == "after"
-    ]
 
 
 class _Table:
@@ -213,7 +200,7 @@ def _read(table: _Table, node: _Object, columns: dict[str, Any]) -> np.ndarray[A
     for name, spec in node.leaves.items():
         if spec.required:
             table.doubtful |= present & ~leaves.get(name, np.zeros(n, dtype=bool))
-    checks = _checks(node.model)
+    checks = after_validators(node.model)
     if checks:
         _validated(table, node, values, present, checks)
     return present

@@ -6,12 +6,16 @@ they read any of the response; a server that answered block by block straight in
 connection would then stall on a full socket buffer while the client stalls on its upload.
 So the answer of each block goes to a :class:`Spool`, a temporary file, which a second task
 sends on as fast as the client reads: a client that reads while it sends keeps the file
-empty, one that reads only afterwards costs disk (the answer's size), never memory.
+empty, one that reads only afterwards costs disk (the answer's size, up to
+``SQUEAL_MAX_STREAM_UNREAD``), not memory. Beyond that bound the stream stops reading until
+the client reads, and a client that does not within ``SQUEAL_BODY_TIMEOUT`` has its answer
+ended by a row saying so.
 """
 
 from __future__ import annotations
 
 import asyncio
+import logging
 import tempfile
 from collections.abc import AsyncIterator
 from typing import Any
@@ -19,51 +23,91 @@ from typing import Any
 from fastapi import Request
 from fastapi.responses import StreamingResponse
 from starlette.concurrency import run_in_threadpool
+from starlette.requests import ClientDisconnect
 from starlette.types import Receive, Scope, Send
 
 from service.prediction_stream import PredictionStream
 from service.problems import ProblemError
 from service.settings import get_settings
 
+_log = logging.getLogger("squeal.stream")
+
 #: Most bytes sent at a time [B].
 SEND_BYTES = 1 << 20
 
 
+class SpoolFullError(Exception):
+    """The client left more of the answer unread than the spool may hold."""
+
+
 class Spool:
     """Bytes between the task that makes them and the one that sends them, in a temporary
-    file (emptied whenever the sender has caught up)."""
+    file (emptied whenever the sender has caught up), holding at most ``limit`` unread
+    bytes: beyond, the writer waits for the reader, for at most ``patience`` seconds.
 
-    def __init__(self) -> None:
+    The file is read and written in the thread pool (a block's answer is megabytes), one
+    operation at a time.
+    """
+
+    def __init__(self, limit: int, patience: float) -> None:
         self._file: Any = tempfile.TemporaryFile()  # noqa: SIM115 (closed by chunks())
         self._read = 0
         self._written = 0
         self._more = asyncio.Event()
+        self._room = asyncio.Event()
+        self._lock = asyncio.Lock()
+        self.limit = limit
+        self.patience = patience
         self.closed = False
 
-    def write(self, data: bytes) -> None:
+    @property
+    def unread(self) -> int:
+        return self._written - self._read
+
+    async def write(self, data: bytes, force: bool = False) -> None:
+        """Append ``data`` once the unread bytes are below the limit (``force``: at once,
+        for the row that ends a stream); SpoolFullError where the reader does not make room in
+        time."""
+        while not force and self.unread > self.limit:
+            self._room.clear()
+            try:
+                async with asyncio.timeout(self.patience):
+                    await self._room.wait()
+            except TimeoutError:
+                raise SpoolFullError from None
+        async with self._lock:
+            await run_in_threadpool(self._append, data)
+        self._more.set()
+
+    def _append(self, data: bytes) -> None:
         self._file.seek(self._written)
         self._file.write(data)
         self._written += len(data)
-        self._more.set()
 
     def close(self) -> None:
         """No more bytes will come."""
         self.closed = True
         self._more.set()
 
+    def _take(self) -> bytes:
+        self._file.flush()
+        self._file.seek(self._read)
+        data: bytes = self._file.read(min(SEND_BYTES, self._written - self._read))
+        self._read += len(data)
+        if self._read == self._written:  # caught up: start the file afresh
+            self._file.seek(0)
+            self._file.truncate()
+            self._read = self._written = 0
+        return data
+
     async def chunks(self) -> AsyncIterator[bytes]:
         """The bytes, as they are written, until the spool is closed and read to its end."""
         try:
             while True:
-                if self._read < self._written:
-                    self._file.flush()
-                    self._file.seek(self._read)
-                    data = self._file.read(min(SEND_BYTES, self._written - self._read))
-                    self._read += len(data)
-                    if self._read == self._written:  # caught up: start the file afresh
-                        self._file.seek(0)
-                        self._file.truncate()
-                        self._read = self._written = 0
+                if self.unread:
+                    async with self._lock:
+                        data = await run_in_threadpool(self._take)
+                    self._room.set()
                     yield data
                 elif self.closed:
                     return
@@ -110,11 +154,29 @@ async def _answers(request: Request, stream: PredictionStream) -> AsyncIterator[
 async def _produce(answers: AsyncIterator[bytes], stream: PredictionStream, spool: Spool) -> None:
     """Every answer into the spool; a stream that breaks once the answer has begun (the
     status is sent) ends with a row holding its problem."""
+    problem = None
     try:
         async for part in answers:
-            spool.write(part)
+            await spool.write(part)
     except ProblemError as exc:
-        spool.write(stream.problem_row(exc))
+        problem = exc
+    except SpoolFullError:
+        problem = ProblemError(
+            413,
+            f"More than {spool.limit:,} bytes of the answer were left unread for "
+            f"{spool.patience:g} s (SQUEAL_MAX_STREAM_UNREAD): read the answer while sending "
+            "the stream, or send it in parts.",
+        )
+    except ClientDisconnect:
+        pass  # nobody reads the answer any more
+    except Exception:
+        # A fault after the status was sent: the log has it, and the answer ends with a row
+        # that says so rather than merely stopping.
+        _log.exception("prediction stream failed after its first block")
+        problem = ProblemError(500, "The stream's answer could not be completed.")
+    try:
+        if problem is not None:
+            await spool.write(stream.problem_row(problem), force=True)
     finally:
         spool.close()
 
@@ -141,7 +203,8 @@ async def stream_response(request: Request, stream: PredictionStream, media_type
             "cases: the stream holds no case.",
             [{"field": "cases", "message": "empty", "type": "too_short"}],
         ) from None
-    spool = Spool()
-    spool.write(first)
+    settings = get_settings()
+    spool = Spool(settings.max_stream_unread, settings.body_timeout)
+    await spool.write(first)
     producer = asyncio.create_task(_produce(answers, stream, spool))
     return _DuplexStreamingResponse(_sent(spool, producer), media_type=media_type)

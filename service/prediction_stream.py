@@ -12,6 +12,7 @@ endpoint and ``squeal predict --csv/--ndjson`` feed it the same way.
 
 from __future__ import annotations
 
+import csv
 import re
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
@@ -19,17 +20,21 @@ from typing import Any
 
 from service import batch_rows
 from service.batch_answers import answered
-from service.body_validation import readable
-from service.case_input import CURVING, DOMAIN_LEAVES, MODE_LEAVES, MODES
+from service.body_validation import check_members, readable
+from service.case_input import CURVING, MODES, input_columns
 from service.csv_answers import prediction_csv
 from service.problems import ProblemError
 from service.responses import encode
+from service.schemas import Case
 
 CSV = "text/csv"
 NDJSON = "application/x-ndjson"
 #: Rows answered together: enough that a block's fixed costs vanish per row, few enough that
 #: a block's objects stay a few tens of MB.
 BLOCK_ROWS = 5_000
+#: Most bytes of a block: a block is cut at BLOCK_ROWS rows or at this, whichever comes
+#: first, so that long rows (32 wheel modes each) cannot make a block of gigabytes.
+BLOCK_BYTES = 8 << 20
 #: Longest row [bytes]: a case of 32 wheel modes, every field written out, is about 10 kB.
 MAX_ROW_BYTES = 1 << 20
 
@@ -44,21 +49,27 @@ class Block:
 
 
 class RowSplitter:
-    """Cuts a byte stream into blocks of ``block_rows`` whole rows; for CSV the first row is
-    the header (:attr:`header`), kept apart."""
+    """Cuts a byte stream into blocks of whole rows (at most ``block_rows`` rows and about
+    :data:`BLOCK_BYTES`); for CSV the first row is the header (:attr:`header`), kept apart.
 
-    def __init__(self, csv: bool, block_rows: int = BLOCK_ROWS) -> None:
+    CSV rows end where the csv module ends them (a quoted cell may hold line breaks; a quote
+    inside an unquoted cell is a character), found by the module itself wherever the data
+    holds a quote.
+    """
+
+    def __init__(self, csv: bool, block_rows: int | None = None) -> None:
         self.csv = csv
-        self.block_rows = block_rows
+        self.block_rows = BLOCK_ROWS if block_rows is None else block_rows
         self.header: bytes | None = None
         self._rest = b""
         self._rows: list[bytes] = []
         self._lines: list[int] = []
+        self._bytes = 0
         self._line = 1  # the stream line the next row starts on
 
     def feed(self, chunk: bytes) -> list[Block]:
         """The blocks that ``chunk`` completes."""
-        rows, self._rest = self._split(self._rest + chunk)
+        rows, self._rest = self._split(self._rest + chunk, final=False)
         blocks = self._blocks(rows)
         if len(self._rest) > MAX_ROW_BYTES:
             raise ProblemError(
@@ -70,29 +81,40 @@ class RowSplitter:
 
     def close(self) -> list[Block]:
         """The last blocks, once the stream has ended."""
-        rows = [self._rest] if self._rest.strip() else []
+        rows, _ = self._split(self._rest + b"\n", final=True) if self._rest.strip() else ([], b"")
         self._rest = b""
         blocks = self._blocks(rows)
         if self._rows:
-            blocks.append(Block(self._rows, self._lines))
-            self._rows, self._lines = [], []
+            blocks += self._emit()
         return blocks
 
-    def _split(self, data: bytes) -> tuple[list[bytes], bytes]:
+    def _split(self, data: bytes, final: bool) -> tuple[list[bytes], bytes]:
         """The whole rows of ``data`` and what follows the last."""
+        *lines, rest = data.split(b"\n")
         if not self.csv or b'"' not in data:
-            *rows, rest = data.split(b"\n")
-            return rows, rest
-        # A quoted cell may hold line breaks: a row ends at a line break after an even
-        # number of quotes ("" inside a quoted cell counts twice).
-        rows, start, quotes, at = [], 0, 0, 0
-        while (end := data.find(b"\n", at)) >= 0:
-            quotes += data.count(b'"', at, end)
-            at = end + 1
-            if quotes % 2 == 0:
-                rows.append(data[start:end])
-                start, quotes = at, 0
-        return rows, data[start:]
+            return lines, rest
+        try:
+            text = [
+                line.decode("utf-8-sig" if k == 0 and self._line == 1 else "utf-8")
+                for k, line in enumerate(lines)
+            ]
+        except UnicodeDecodeError:
+            return lines, rest  # by lines: the block's reading says it is not UTF-8
+        reader = csv.reader(text)
+        rows: list[bytes] = []
+        start = 0
+        try:
+            for _ in reader:
+                end = reader.line_num
+                rows.append(b"\n".join(lines[start:end]))
+                start = end
+        except csv.Error:
+            return lines, rest  # by lines: the block's reading names the fault
+        if not final and rows and b'"' in rows[-1]:
+            # The last row may be a quoted cell still open at the end of the data: it is
+            # read again with the next chunk.
+            start -= rows.pop().count(b"\n") + 1
+        return rows, b"\n".join([*lines[start:], rest])
 
     def _blocks(self, rows: list[bytes]) -> list[Block]:
         blocks = []
@@ -106,10 +128,17 @@ class RowSplitter:
                 continue
             self._rows.append(row)
             self._lines.append(line)
-            if len(self._rows) >= self.block_rows:
-                blocks.append(Block(self._rows, self._lines))
-                self._rows, self._lines = [], []
+            self._bytes += len(row) + 1
+            if len(self._rows) >= self.block_rows or self._bytes >= BLOCK_BYTES:
+                blocks += self._emit()
         return blocks
+
+    def _emit(self) -> list[Block]:
+        rows, lines = self._rows, self._lines
+        self._rows, self._lines, self._bytes = [], [], 0
+        if not any(row.strip() for row in rows):
+            return []  # blank lines only: no case to answer
+        return [Block(rows, lines)]
 
 
 class PredictionStream:
@@ -123,23 +152,26 @@ class PredictionStream:
         self._layout: dict[str, Any] | None = None
 
     def answer(self, block: Block) -> bytes:
-        """The answer of one block: CSV lines (the header with the first) or NDJSON lines."""
+        """The answer of one block: CSV lines (the header with the first) or NDJSON lines.
+        A problem of the whole block names its rows and lines as the stream's."""
+        first = self.rows
+        # Line 2 of a CSV block's body is the block's first line in the stream.
+        shift = block.lines[0] - 2 if self.csv else None
+        lines = None if self.csv else block.lines
         bad: dict[int, dict[str, Any]] = {}
         if self.csv:
             assert self.splitter.header is not None  # a CSV block follows its header
             body = b"\n".join([self.splitter.header, *block.rows]) + b"\n"
         else:
             body, bad = _json_body(block.rows)
-        rows = batch_rows.read_batch(body, self.csv, len(block.rows), True)
-        if bad:
-            rows = replace(rows, errors={**rows.errors, **bad})
+        try:
+            rows = batch_rows.read_batch(body, self.csv, len(block.rows), True, bad)
+        except ProblemError as exc:
+            raise _renumbered_problem(exc, first, shift, lines) from None
         answers = answered(rows, "energy_balance", True, self.include_inputs)
-        first, self.rows = self.rows, self.rows + rows.size
-        # Line 2 of a CSV block's body is the block's first line in the stream.
-        shift = block.lines[0] - 2 if self.csv else None
+        self.rows += rows.size
         errors = {
-            i: _renumbered(p, i, first + i, shift, None if self.csv else block.lines[i])
-            for i, p in answers.rows.errors.items()
+            i: _renumbered(p, first, shift, lines, own=i) for i, p in answers.rows.errors.items()
         }
         answers = replace(answers, rows=replace(answers.rows, errors=errors))
         if self.csv:
@@ -171,65 +203,82 @@ class PredictionStream:
         """The columns every block of this stream has: those its header implies."""
         if self._layout is None:
             assert self.splitter.header is not None
-            names = [
-                h.strip().strip('"') for h in self.splitter.header.decode("utf-8-sig").split(",")
-            ]
+            text = self.splitter.header.decode("utf-8-sig")
+            names = [h.strip() for h in next(csv.reader([text]), [])]
             modes = {int(n.split(".")[2]) for n in names if n.startswith(f"{MODES}.")}
             most = max(modes) + 1 if modes else 0
             inputs = None
             if self.include_inputs:
-                inputs = DOMAIN_LEAVES + (CURVING if any(n in CURVING for n in names) else ())
-                inputs += tuple(f"{MODES}.{k}.{leaf}" for k in range(most) for leaf in MODE_LEAVES)
+                inputs = input_columns(any(n in CURVING for n in names), most)
             self._layout = {"ids": "id" in names, "inputs": inputs, "modes": most}
         return self._layout
 
 
 def _json_body(lines: list[bytes]) -> tuple[bytes, dict[int, dict[str, Any]]]:
-    """NDJSON lines as a batch body; a line that is not JSON is an empty case in its place,
-    its problem apart."""
-    body = b'{"cases":[' + b",".join(lines) + b"]}"
-    try:
-        readable(body)
-        return body, {}
-    except ProblemError:
-        pass
+    """NDJSON lines as a batch body, each line checked as the one JSON object of a case
+    body would be (its members counted, its syntax read: trailing data, a second object
+    or more than ten NaN literals are its own fault); a bad line is an empty case in its
+    place, its problem apart."""
     bad: dict[int, dict[str, Any]] = {}
     items = list(lines)
     for i, item in enumerate(items):
         try:
-            readable(item)
+            check_members(item, Case)
+            items[i] = readable(item)
         except ProblemError as exc:
             bad[i] = exc.body()
             items[i] = b"{}"
     return b'{"cases":[' + b",".join(items) + b"]}", bad
 
 
-_CSV_LINE = re.compile(r"^CSV line (\d+)")
+_CASE_NUMBER = re.compile(r"\bcases\.(\d+)\b")
+_CSV_LINE = re.compile(r"\bCSV line (\d+)")
 
 
 def _renumbered(
-    problem: dict[str, Any], row: int, number: int, shift: int | None, line: int | None
+    problem: dict[str, Any],
+    first: int,
+    shift: int | None,
+    lines: list[int] | None,
+    own: int | None = None,
 ) -> dict[str, Any]:
-    """A block row's problem, its row named by its number in the stream (``cases.N``) and
-    its CSV lines by the stream's (``shift`` lines on), or given the NDJSON ``line``."""
-    own = re.compile(rf"^cases\.{row}(?=[.:\s]|$)")
+    """A block's problem document with its rows named as the stream's: ``cases.K`` becomes
+    ``cases.<first + K>``, a CSV line is ``shift`` lines on, an NDJSON row gains its stream
+    ``line`` (``own``: the block row the problem is of)."""
+
+    def case(m: re.Match[str]) -> str:
+        return f"cases.{first + int(m[1])}"
+
+    def line_of(field: str) -> int | None:
+        found = _CASE_NUMBER.match(field)
+        k = int(found[1]) if found else own
+        return None if lines is None or k is None or k >= len(lines) else lines[k]
+
     errors = []
     for error in problem.get("errors") or []:
-        e = {**error, "field": own.sub(f"cases.{number}", error.get("field", ""))}
+        e = {**error, "field": _CASE_NUMBER.sub(case, error.get("field", ""))}
         if shift is not None and "line" in e:
             e["line"] = str(int(e["line"]) + shift)
-        if line is not None:
-            e["line"] = str(line)
+        at = line_of(error.get("field", ""))
+        if at is not None:
+            e["line"] = str(at)
         errors.append(e)
-    detail = own.sub(f"cases.{number}", problem["detail"])
+    detail = _CASE_NUMBER.sub(case, problem["detail"])
     if shift is not None:
         detail = _CSV_LINE.sub(lambda m: f"CSV line {int(m[1]) + shift}", detail)
-    elif line is not None:
-        detail = f"line {line}: {detail}"
+    elif lines is not None and own is not None:
+        detail = f"line {lines[own]}: {detail}"
     out = {**problem, "detail": detail}
     if errors:
         out["errors"] = errors
     return out
+
+
+def _renumbered_problem(
+    problem: ProblemError, first: int, shift: int | None, lines: list[int] | None
+) -> ProblemError:
+    found = _renumbered(problem.body(), first, shift, lines)
+    return ProblemError(problem.status, found["detail"], found.get("errors"), title=problem.title)
 
 
 def stream_lines(stream: PredictionStream, chunks: Iterator[bytes]) -> Iterator[bytes]:

@@ -32,7 +32,6 @@ from service.schemas import (
     Prediction,
     Scope,
     ScopeIssue,
-    Stability,
     WheelModeResult,
     WheelStability,
 )
@@ -350,11 +349,6 @@ def wheel_stability(a: StabilityAnalysis, wheels: WheelRows | None) -> WheelStab
     return WheelStability.model_validate(
         {**_stability_fields(a, dominant), "wheel_mode": dominant + 1, "wheel_modes": modes}
     )
-
-
-def stability_model(a: StabilityAnalysis, index: int = 0) -> Stability:
-    """The /stability answer of case ``index`` of an analysed batch."""
-    return Stability.model_validate(_stability_fields(a, index))
 
 
 def _stability_fields(a: StabilityAnalysis, index: int) -> dict[str, Any]:

@@ -64,6 +64,12 @@ class Settings(BaseSettings):
         "endpoint but /health and /ready needs one, and a caller sees only its own jobs.",
     )
     body_timeout: float = _duration(60.0, 3600, "Time a request body may take to arrive (408)")
+    max_stream_unread: int = Field(
+        default=1 << 30,
+        ge=1 << 20,
+        description="Bytes of a /predict/stream answer that may wait on disk for a client that "
+        "sends before it reads (about 2 million curves of three wheel modes) [bytes].",
+    )
     keep_alive_timeout: float = _duration(5.0, 3600, "Time an idle keep-alive connection is held")
     header_timeout: float = _duration(
         10.0, 3600, "Time a request's line and headers may take to arrive (connection closed)"
@@ -72,7 +78,8 @@ class Settings(BaseSettings):
         default=32,
         ge=0,
         description="Cases of one /predict request whose level ?amplitude=simulate takes from "
-        "the simulation; beyond, no level (scope warning level_not_simulated).",
+        "the simulation, each wheel mode of a wheel given as wheel.modes counting as one; "
+        "beyond, no level (scope warning level_not_simulated).",
     )
     max_simulated_duration: float = _duration(
         10.0, 60, "Longest run ?amplitude=simulate integrates (physical time)"

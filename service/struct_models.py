@@ -18,32 +18,54 @@ import msgspec
 from pydantic import BaseModel
 
 
-def _meta(metadata: list[Any]) -> msgspec.Meta:
-    bounds: dict[str, float] = {}
+def bounds(metadata: list[Any]) -> dict[str, float]:
+    """The bounds (``gt``, ``ge``, ``lt``, ``le``) a field's metadata declares."""
+    found: dict[str, float] = {}
     for m in metadata:
         for kind in ("gt", "ge", "lt", "le"):
             if isinstance(m, getattr(annotated_types, kind.capitalize())):
-                bounds[kind] = getattr(m, kind)
+                found[kind] = getattr(m, kind)
+    return found
+
+
+def lengths(metadata: list[Any]) -> dict[str, int]:
+    """The ``min_length`` and ``max_length`` a list's or a text's metadata declares."""
+    return {
+        k: getattr(m, k)
+        for m in metadata
+        for k in ("min_length", "max_length")
+        if getattr(m, k, None) is not None
+    }
+
+
+def after_validators(model: type[BaseModel]) -> list[Any]:
+    """A model's "after" model validators (functions of the object, reading attributes)."""
+    return [
+        d.func
+        for d in model.__pydantic_decorators__.model_validators.values()
+        if d.info.mode == "after"
+    ]
+
+
+def _meta(metadata: list[Any]) -> msgspec.Meta:
+    bounds_of = bounds(metadata)
+    for m in metadata:
         if getattr(m, "allow_inf_nan", None) is False:
             # Finite, as pydantic's allow_inf_nan=False: ±inf and NaN fail these bounds.
-            bounds.setdefault("ge", -sys.float_info.max)
-            bounds.setdefault("le", sys.float_info.max)
-    if "gt" in bounds:
-        bounds.pop("ge", None)
-    if "lt" in bounds:
-        bounds.pop("le", None)
+            bounds_of.setdefault("ge", -sys.float_info.max)
+            bounds_of.setdefault("le", sys.float_info.max)
+    if "gt" in bounds_of:
+        bounds_of.pop("ge", None)
+    if "lt" in bounds_of:
+        bounds_of.pop("le", None)
     meta: Any = msgspec.Meta  # its overloads cannot type a computed set of bounds
-    return meta(**bounds)  # type: ignore[no-any-return]
+    return meta(**bounds_of)  # type: ignore[no-any-return]
 
 
 def _post_init(model: type[BaseModel]) -> dict[str, Any]:
     """``__post_init__`` running the model's "after" validators on the struct (they read
     attributes only); a ValueError they raise becomes msgspec's ValidationError."""
-    checks = [
-        d.func
-        for d in model.__pydantic_decorators__.model_validators.values()
-        if d.info.mode == "after"
-    ]
+    checks = after_validators(model)
     if not checks:
         return {}
 
@@ -62,13 +84,8 @@ def _translate(annotation: Any, metadata: list[Any]) -> Any:
         return _translate(members[0], metadata) | None
     if origin is list:
         item: Any = list[_translate(get_args(annotation)[0], [])]  # type: ignore[misc]
-        lengths = {
-            k: getattr(m, k)
-            for m in metadata
-            for k in ("min_length", "max_length")
-            if getattr(m, k, None) is not None
-        }
-        return Annotated[item, msgspec.Meta(**lengths)] if lengths else item
+        given: Any = lengths(metadata)  # msgspec.Meta's overloads cannot type a computed set
+        return Annotated[item, msgspec.Meta(**given)] if given else item
     if origin is dict:
         return dict[str, Any]
     if origin is Literal:
@@ -78,8 +95,8 @@ def _translate(annotation: Any, metadata: list[Any]) -> Any:
     if annotation is float:
         return Annotated[float, _meta(metadata)]
     if annotation is str:
-        longest = [m.max_length for m in metadata if isinstance(m, annotated_types.MaxLen)]
-        return Annotated[str, msgspec.Meta(max_length=longest[0])] if longest else str
+        longest = lengths(metadata).get("max_length")
+        return Annotated[str, msgspec.Meta(max_length=longest)] if longest is not None else str
     if isinstance(annotation, type) and issubclass(annotation, (bool, int)):
         return annotation
     raise TypeError(f"no msgspec translation for {annotation!r}")
@@ -92,8 +109,9 @@ def struct_for(model: type[BaseModel], omit_defaults: bool = False) -> Any:
     """The msgspec struct type of a pydantic model, unknown fields forbidden;
     ``omit_defaults`` leaves a field at its default out of the encoded JSON.
 
-    gc=False: the structs hold numbers, strings and other structs only, so they cannot form
-    reference cycles, and ten thousand of them then cost the cyclic collector nothing.
+    gc=False: the structs hold numbers, strings, other structs and lists of them (a wheel's
+    modes), built by the decoder, so they form no reference cycles, and ten thousand of them
+    then cost the cyclic collector nothing.
     """
     key = (model, omit_defaults)
     if key not in _BUILT:

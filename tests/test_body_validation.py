@@ -15,11 +15,17 @@ from typing import Any
 import pytest
 
 from domain.batch import CaseBatch
-from service import case_input, simulation_request
-from service.batch_rows import read_batch
+from service import simulation_request
+from service.batch_rows import read_batch, read_case
 from service.body_validation import MAX_NON_FINITE_LITERALS, members_per_item
 from service.problems import MAX_REPORTED_ERRORS, ProblemError
 from service.schemas import Case
+
+
+def _case_batch(body: bytes) -> CaseBatch | None:
+    """A single-case body to the domain's batch, as /predict and /stability read it."""
+    return read_case(body).batch
+
 
 LIMIT = 10_000
 MANY = 1_000_000
@@ -66,7 +72,7 @@ def _refusal(decode: Callable[..., Any], *args: Any) -> tuple[ProblemError, int]
 )
 @pytest.mark.parametrize("decode", ["case", "simulation"])
 def test_a_million_members_cost_constant_memory(body: bytes, decode: str) -> None:
-    read = case_input.case_from_json if decode == "case" else simulation_request.prepare
+    read = _case_batch if decode == "case" else simulation_request.prepare
     problem, peak = _refusal(read, body)
     assert problem.status == 422 and problem.errors is not None
     assert problem.errors[0]["type"] == "too_many_members"
@@ -97,7 +103,7 @@ def test_a_case_written_out_in_full_is_within_the_member_bound() -> None:
 
     body = json.dumps(full).encode()
     assert body.count(b",") <= members_per_item(Case)
-    case_input.case_from_json(body)
+    _case_batch(body)
 
 
 def test_validation_stops_at_the_reported_errors() -> None:
@@ -138,7 +144,7 @@ def test_a_batch_reports_its_cases_and_its_other_members() -> None:
 )
 def test_malformed_bodies_are_400_whatever_comes_first(body: bytes, detail: str) -> None:
     with pytest.raises(ProblemError) as caught:
-        case_input.case_from_json(body)
+        _case_batch(body)
     assert caught.value.status == 400
     assert "not valid JSON" in caught.value.detail and detail in caught.value.detail
 

@@ -23,10 +23,29 @@ from pydantic import ValidationError
 from domain.batch import CaseBatch
 from domain.parameters import PRESETS
 from service import case_input
-from service.batch_rows import on_lines, read_batch
+from service.batch_rows import on_lines, read_batch, read_case
 from service.problems import ProblemError, from_validation_errors
 from service.schemas import BatchRequest, Case
 from service.struct_models import struct_for
+
+
+def _case_batch(body: bytes) -> CaseBatch | None:
+    """A single-case body to the domain's batch, as /predict and /stability read it."""
+    return read_case(body).batch
+
+
+def _resolved(case: Any) -> dict[str, Any]:
+    """A case with its preset applied, as a job stores it."""
+    return case_input.merged_cases([case], "").case(0, curving=False)
+
+
+def _row(parsed: Any, i: int) -> dict[str, Any]:
+    """CSV row i as the nested object the models read (its id alone where it is none)."""
+    try:
+        return parsed.nested(i) if i not in parsed.errors else {}
+    except ProblemError:
+        return {}
+
 
 LIMIT = 10_000
 
@@ -257,7 +276,7 @@ def test_single_cases_agree_with_the_schema_path(monkeypatch: pytest.MonkeyPatch
         item = random_case(rng)
         body = json.dumps(item).encode()
         before = calls.count
-        service = _outcome(case_input.case_from_json, body)
+        service = _outcome(_case_batch, body)
         compared += calls.fast(before, service)
         schema = _outcome(_pydantic_case, body)
         _agree(service, schema)
@@ -300,7 +319,9 @@ def test_csv_batches_agree_with_the_schema_path(monkeypatch: pytest.MonkeyPatch)
         except ProblemError as exc:
             schema: CaseBatch | ProblemError = exc
         else:
-            schema = _outcome(_pydantic_batch, {"cases": parsed.rows})
+            schema = _outcome(
+                _pydantic_batch, {"cases": [_row(parsed, i) for i in range(len(parsed.cells))]}
+            )
             if isinstance(schema, ProblemError):  # named by CSV line and column
                 schema = on_lines(schema, parsed.lines)
         _agree(service, schema)
@@ -308,7 +329,7 @@ def test_csv_batches_agree_with_the_schema_path(monkeypatch: pytest.MonkeyPatch)
 
 
 def test_the_common_bodies_take_the_fast_decoder() -> None:
-    full = case_input.resolved_case(case_input.preset("meehan2020"))
+    full = _resolved(case_input.preset("meehan2020"))
     for items in (
         [{"preset": "meehan2020"}],
         [full, full],
@@ -322,7 +343,7 @@ def test_the_common_bodies_take_the_fast_decoder() -> None:
 def test_presets_resolve_to_the_domain_parameter_sets() -> None:
     # The service's preset merge and the domain's own reading of the published sets agree.
     for name, values in PRESETS.items():
-        by_name = case_input.case_from_json(orjson.dumps({"preset": name}))
+        by_name = _case_batch(orjson.dumps({"preset": name}))
         _equal(by_name, CaseBatch.from_case(values))
 
 
@@ -344,7 +365,7 @@ def test_presets_resolve_to_the_domain_parameter_sets() -> None:
 )
 def test_rail_forms(case: dict[str, Any], field: str | None) -> None:
     # A contact-direction rail is given whole; a vertical/lateral one merges leaf by leaf.
-    result = _outcome(case_input.case_from_json, orjson.dumps(case))
+    result = _outcome(_case_batch, orjson.dumps(case))
     if field is None:
         assert isinstance(result, CaseBatch)
         assert result.rail_vertical_mass[0] == 50.0
@@ -372,7 +393,7 @@ def test_stored_cases_of_either_rail_form_run() -> None:
     flat = {"mass": 56.5, "damping": 2.2e4, "stiffness": 2.7e9}
     old = copy.deepcopy(PRESETS["meehan2020"])
     old["rail"] = flat
-    new = case_input.resolved_case(Case.model_validate({"preset": "meehan2020", "rail": flat}))
+    new = _resolved(Case.model_validate({"preset": "meehan2020", "rail": flat}))
     assert new["rail"] == {"vertical": flat, "lateral": flat}
     _equal(case_input.batch_from_stored(old), case_input.batch_from_stored(new))
 

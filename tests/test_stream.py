@@ -54,6 +54,9 @@ async def post(client: httpx.AsyncClient, url: str, body: Any, headers: dict[str
 
 
 def rows_of(text: str) -> list[dict[str, str]]:
+    # The service bounds the csv module's cells (process-wide) to 256 characters; an error
+    # cell of the answer may be longer.
+    csv.field_size_limit(1 << 20)
     return list(csv.DictReader(io.StringIO(text)))
 
 
@@ -191,8 +194,8 @@ def _rss(pid: int) -> int:
 @pytest.mark.slow
 def test_a_stream_of_200000_rows_in_constant_memory(tmp_path: Path) -> None:
     """200,000 rows sent and answered row for row, the server's resident memory sampled as
-    the answer arrives: after the first 20,000 rows it grows by less than a tenth of the
-    answer's size (about 90 MB), which an answer held whole would exceed."""
+    the answer arrives: after the first 20,000 rows it grows by less than 32 MB (16 MB in
+    the second half), where an answer held whole would add its 89 MB."""
     n = 200_000
     server = Server(tmp_path, env={"SQUEAL_WORKERS": "1"})
     server.start()
@@ -235,6 +238,115 @@ def test_a_stream_of_200000_rows_in_constant_memory(tmp_path: Path) -> None:
         server.stop()
     assert answered == n
     warm = next(rss for rows, rss in samples if rows >= 20_000)
+    half = next(rss for rows, rss in samples if rows >= n // 2)
     growth = max(rss for _, rss in samples) - warm
+    late = max(rss for _, rss in samples) - half
     assert size > 80e6, size  # the answer is large: holding it would show
-    assert growth < size / 10, f"server RSS grew {growth / 1e6:.1f} MB over {size / 1e6:.0f} MB"
+    # Flat, not proportional: an answer held whole would add its 89 MB, half of it in the
+    # stream's second half; the allocator's own noise is a few MB.
+    shown = f"server RSS grew {growth / 1e6:.1f} MB, {late / 1e6:.1f} MB in the second half"
+    assert growth < 32e6 and late < 16e6, shown
+
+
+async def test_a_broken_row_in_a_later_block_is_its_own(
+    client: httpx.AsyncClient, small_blocks: None
+) -> None:
+    lines = network_csv(30).splitlines()
+    lines[20] = lines[20] + ",extra"  # row 19, stream line 21: one cell too many
+    lines[29] = lines[29].replace(",74.5,103,", ",74.5,-1,")  # row 28
+    lines.insert(26, "")  # a blank line in the last block, which still counts: row 28 on 31
+    r = await post(client, "/predict/stream", "\n".join(lines) + "\n", CSV)
+    assert r.status_code == 200, r.text
+    rows = rows_of(r.text)
+    assert len(rows) == 30
+    assert rows[19]["error"] == "CSV line 21 has 12 cells; the header has 11."
+    assert rows[18]["error"] == "" and rows[20]["error"] == ""
+    assert rows[5]["error"].startswith("CSV line 7, column wheel.modes.0.damping")
+    assert rows[28]["error"].startswith("CSV line 31, column wheel.modes.0.damping")
+    assert rows[27]["error"] == rows[29]["error"] == ""
+
+
+async def test_a_stream_of_whole_blocks_then_blank_lines(
+    client: httpx.AsyncClient, small_blocks: None
+) -> None:
+    body = network_csv(14) + "\n\n"  # two blocks of 7, then blank lines: no third block
+    rows = rows_of((await post(client, "/predict/stream", body, CSV)).text)
+    assert len(rows) == 14 and all(not r["error"] or "damping" in r["error"] for r in rows)
+
+
+async def test_ndjson_lines_are_judged_one_by_one(
+    client: httpx.AsyncClient, small_blocks: None
+) -> None:
+    nan = '{"preset": "meehan2020", "contact": {"angle": NaN}}'
+    lines = [nan] * 12 + [
+        '{"preset": "meehan2020"},{"preset": "meehan2020"}',
+        '{"id": "ok", "preset": "meehan2020"}',
+    ]
+    r = await post(client, "/predict/stream", "\n".join(lines) + "\n", NDJSON)
+    answers = [json.loads(line) for line in r.text.splitlines()]
+    assert len(answers) == 14
+    for k in range(12):  # each NaN its own row's 422, by field, never the block's 400
+        error = answers[k]["error"]
+        assert error["status"] == 422, error
+        assert error["errors"][0]["field"] == f"cases.{k}.contact.angle"
+    assert answers[12]["error"]["status"] == 400  # two objects on one line
+    assert answers[13]["id"] == "ok" and "squeal" in answers[13]
+
+
+async def test_inputs_of_a_report_whose_wheels_all_failed(client: httpx.AsyncClient) -> None:
+    bad = {"mass": 74.5, "damping": 103.0, "stiffness": 1e3}
+    cases = [
+        {"id": "a", "preset": TABLE1},
+        {"id": "b", "preset": TABLE1, "contact": {"stiffness": 1e11, "angle": 0.16},
+         "wheel": {"modes": [bad]}},
+    ]  # fmt: skip
+    r = await client.post(
+        "/predict/batch?on_error=report&include=inputs",
+        content=json.dumps({"cases": cases}),
+        headers={"content-type": "application/json", "accept": "text/csv"},
+    )
+    assert r.status_code == 200, r.text
+    rows = rows_of(r.text)
+    assert rows[0]["squeal"] == "true" and rows[1]["error"].startswith("cases.1.wheel.modes.0")
+
+
+@pytest.mark.slow
+def test_an_answer_left_unread_is_bounded(tmp_path: Path) -> None:
+    """A client that sends a stream and never reads: the server stops at
+    SQUEAL_MAX_STREAM_UNREAD bytes unread and, after SQUEAL_BODY_TIMEOUT, ends the answer
+    with a row saying so."""
+    import socket
+
+    server = Server(
+        tmp_path,
+        env={
+            "SQUEAL_WORKERS": "1",
+            "SQUEAL_MAX_STREAM_UNREAD": str(1 << 20),
+            "SQUEAL_BODY_TIMEOUT": "1",
+        },
+    )
+    server.start()
+    try:
+        body = network_csv(20_000).encode()  # about 9 MB of answer
+        head = (
+            f"POST /predict/stream HTTP/1.1\r\nHost: x\r\nContent-Type: text/csv\r\n"
+            f"Content-Length: {len(body)}\r\nConnection: close\r\n\r\n"
+        ).encode()
+        with socket.socket() as s:
+            # A small receive buffer: the kernel cannot hold the answer for the client.
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 16)
+            s.settimeout(60)
+            s.connect(("127.0.0.1", server.port))
+            s.sendall(head + body)
+            # The scenario, not a wait for a condition: the client reads nothing for 4 s,
+            # longer than the server's 1 s of patience once 1 MiB waits unread.
+            time.sleep(4)
+            answer = b""
+            while chunk := s.recv(1 << 20):
+                answer += chunk
+    finally:
+        server.stop()
+    text = answer.decode(errors="replace")
+    assert "200 OK" in text.split("\r\n", 1)[0]
+    assert text.count("\ncurve-") < 20_000  # stopped before the end
+    assert "were left unread for 1 s (SQUEAL_MAX_STREAM_UNREAD)" in text

@@ -262,3 +262,24 @@ async def test_a_simulation_runs_the_dominant_mode(client: httpx.AsyncClient) ->
     assert request["wheel_mode"] == k
     alone = prepare(json.dumps({**single(MODES[k - 1], **contact)}).encode())
     assert request["case"] == alone["case"]
+
+
+async def test_a_modes_own_rail_is_named_as_the_modes(client: httpx.AsyncClient) -> None:
+    # No preset: a mode's partial rail misses its lateral mode, named under the mode.
+    case = {
+        "wheel": {
+            "position": "leading_outer",
+            "modes": [
+                {**MODES[0], "rail": {"vertical": {"mass": 50.0, "damping": 1e4, "stiffness": 1e9}}}
+            ],
+        },
+        "rail": {"mass": 40.0, "damping": 8e3, "stiffness": 1.2e9},
+        "contact": {"stiffness": 1.12e9, "normal_load": 1000.0, "angle": 0.0},
+        "creep": {"static_friction": 0.478, "critical_creep": 0.007, "contact_parameter": 2.733e5},
+        "operation": {"angle_of_attack": 0.016, "rolling_speed": 17.8},
+        "acoustics": {"spl_offset": 130.0},
+    }
+    r = await post(client, "/predict", case)
+    assert r.status_code == 422, r.text
+    fields = [e["field"] for e in r.json()["errors"]]
+    assert fields == [f"wheel.modes.0.rail.lateral.{f}" for f in ("mass", "damping", "stiffness")]
