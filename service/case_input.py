@@ -687,6 +687,8 @@ class CsvRows:
     #: Rows that are not cases as they stand (a wrong number of cells, a value in a column
     #: without a name), each with its problem (only where asked to report them).
     errors: dict[int, ProblemError] = field(default_factory=dict)
+    #: The id cell of each such row, where it has one.
+    failed_ids: dict[int, str] = field(default_factory=dict)
 
     def nested(self, i: int) -> dict[str, Any]:
         """Row ``i`` as a nested case object; dotted column names (``wheel.mass``), an empty
@@ -772,6 +774,8 @@ def _header(reader: Any) -> list[str]:
 def _rows(reader: Any, limit: int | None, report: bool) -> CsvRows:
     header = _header(reader)
     unnamed = [k for k, h in enumerate(header) if not h]
+    id_at = header.index("id") if "id" in header else None
+    failed_ids: dict[int, str] = {}
     rows: list[list[str]] = []
     lines: list[int] = []
     errors: dict[int, ProblemError] = {}
@@ -807,10 +811,12 @@ def _rows(reader: Any, limit: int | None, report: bool) -> CsvRows:
             if not report:
                 raise problem
             errors[len(rows)] = problem
+            if id_at is not None and id_at < len(row) and row[id_at].strip():
+                failed_ids[len(rows)] = row[id_at].strip()
             row = []
         rows.append(row)
         lines.append(line)
-    return CsvRows(header, rows, lines, errors)
+    return CsvRows(header, rows, lines, errors, failed_ids)
 
 
 def _listed_modes(nested: dict[str, Any], header: list[str], line: int, row: int) -> None:

@@ -266,10 +266,13 @@ def csv_cases(parsed: CsvRows) -> CsvCases:
                 for k in range(int(counts.max()))
             ],
         )
+    ids = found.get("id") or [None] * n
+    for i, given in parsed.failed_ids.items():  # a row that is no case still has its id
+        ids[i] = given
     return CsvCases(
         columns,
         found.get("preset") or [None] * n,
-        found.get("id") or [None] * n,
+        ids,
         np.flatnonzero(table.doubtful).tolist(),
     )
 

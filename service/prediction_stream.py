@@ -66,21 +66,30 @@ class RowSplitter:
         self._lines: list[int] = []
         self._bytes = 0
         self._line = 1  # the stream line the next row starts on
+        self._fault: ProblemError | None = None
 
     def feed(self, chunk: bytes) -> list[Block]:
-        """The blocks that ``chunk`` completes."""
+        """The blocks that ``chunk`` completes; a row found too long is the fault of the
+        next call, so that the blocks before it are answered first."""
+        if self._fault is not None:
+            raise self._fault
         rows, self._rest = self._split(self._rest + chunk, final=False)
         blocks = self._blocks(rows)
         if len(self._rest) > MAX_ROW_BYTES:
-            raise ProblemError(
+            self._fault = ProblemError(
                 400,
                 f"line {self._line}: a row longer than {MAX_ROW_BYTES:,} bytes; no case is "
                 "that long.",
             )
+            self._rest = b""
+            if self._rows:  # the rows before it, answered before the fault is
+                blocks += self._emit()
         return blocks
 
     def close(self) -> list[Block]:
         """The last blocks, once the stream has ended."""
+        if self._fault is not None:
+            raise self._fault
         rows, _ = self._split(self._rest + b"\n", final=True) if self._rest.strip() else ([], b"")
         self._rest = b""
         blocks = self._blocks(rows)
@@ -93,23 +102,22 @@ class RowSplitter:
         *lines, rest = data.split(b"\n")
         if not self.csv or b'"' not in data:
             return lines, rest
-        try:
-            text = [
-                line.decode("utf-8-sig" if k == 0 and self._line == 1 else "utf-8")
-                for k, line in enumerate(lines)
-            ]
-        except UnicodeDecodeError:
-            return lines, rest  # by lines: the block's reading says it is not UTF-8
-        reader = csv.reader(text)
+        text = (
+            line.decode("utf-8-sig" if k == 0 and self._line == 1 else "utf-8")
+            for k, line in enumerate(lines)
+        )
         rows: list[bytes] = []
         start = 0
         try:
+            reader = csv.reader(text)
             for _ in reader:
                 end = reader.line_num
                 rows.append(b"\n".join(lines[start:end]))
                 start = end
-        except csv.Error:
-            return lines, rest  # by lines: the block's reading names the fault
+        except (UnicodeDecodeError, csv.Error):
+            # From the row the module cannot read, by lines: the block's reading names the
+            # fault (not UTF-8, a cell over its bound), and the rows before it stand.
+            return rows + lines[start:], rest
         if not final and rows and b'"' in rows[-1]:
             # The last row may be a quoted cell still open at the end of the data: it is
             # read again with the next chunk.
@@ -226,13 +234,19 @@ def _json_body(lines: list[bytes]) -> tuple[bytes, dict[int, dict[str, Any]]]:
             check_members(item, Case)
             items[i] = readable(item)
         except ProblemError as exc:
-            bad[i] = exc.body()
+            problem = exc.body()
+            for error in problem.get("errors") or []:
+                if error.get("field") == "(body)":  # the line is the row's whole case
+                    error["field"] = f"cases.{i}"
+            bad[i] = problem
             items[i] = b"{}"
     return b'{"cases":[' + b",".join(items) + b"]}", bad
 
 
-_CASE_NUMBER = re.compile(r"\bcases\.(\d+)\b")
-_CSV_LINE = re.compile(r"\bCSV line (\d+)")
+#: Where a problem names a row or a line: at the start of a field or of the detail (never
+#: inside a value it quotes).
+_CASE_NUMBER = re.compile(r"^cases\.(\d+)\b")
+_CSV_LINE = re.compile(r"^CSV line (\d+)")
 
 
 def _renumbered(

@@ -260,6 +260,7 @@ async def test_a_broken_row_in_a_later_block_is_its_own(
     rows = rows_of(r.text)
     assert len(rows) == 30
     assert rows[19]["error"] == "CSV line 21 has 12 cells; the header has 11."
+    assert rows[19]["id"] == "curve-000019"  # a row that is no case keeps its id
     assert rows[18]["error"] == "" and rows[20]["error"] == ""
     assert rows[5]["error"].startswith("CSV line 7, column wheel.modes.0.damping")
     assert rows[28]["error"].startswith("CSV line 31, column wheel.modes.0.damping")
@@ -327,7 +328,10 @@ def test_an_answer_left_unread_is_bounded(tmp_path: Path) -> None:
     )
     server.start()
     try:
-        body = network_csv(20_000).encode()  # about 9 MB of answer
+        # 15 MB of stream (about 90 MB of answer): more than the sockets' buffers hold, so
+        # the client's upload stalls while the server waits, until the server drops the
+        # rest of it.
+        body = network_csv(200_000).encode()
         head = (
             f"POST /predict/stream HTTP/1.1\r\nHost: x\r\nContent-Type: text/csv\r\n"
             f"Content-Length: {len(body)}\r\nConnection: close\r\n\r\n"
@@ -348,5 +352,37 @@ def test_an_answer_left_unread_is_bounded(tmp_path: Path) -> None:
         server.stop()
     text = answer.decode(errors="replace")
     assert "200 OK" in text.split("\r\n", 1)[0]
-    assert text.count("\ncurve-") < 20_000  # stopped before the end
+    assert text.count("\ncurve-") < 200_000  # stopped before the end
     assert "were left unread for 1 s (SQUEAL_MAX_STREAM_UNREAD)" in text
+
+
+async def test_the_spool_keeps_the_unread_answer_only(monkeypatch: pytest.MonkeyPatch) -> None:
+    from service import http_stream
+
+    monkeypatch.setattr(http_stream, "SEGMENT_BYTES", 1000)
+    spool = http_stream.Spool(limit=1 << 20, patience=1)
+    reader = spool.chunks()
+    sent = b"".join(bytes([k]) * 300 for k in range(60))
+    got = b""
+    for k in range(60):
+        await spool.write(bytes([k]) * 300)
+        if k % 3 == 2:  # a reader that lags: a third of the writes behind
+            got += await anext(reader)
+        # The disk holds the unread bytes and at most one file more.
+        assert len(spool._files) <= spool.unread // 1000 + 2
+    spool.close()
+    got += b"".join([chunk async for chunk in reader])
+    assert got == sent and not spool._files
+    await spool.discard()
+
+
+async def test_a_row_too_long_ends_the_stream_after_the_rows_before(
+    client: httpx.AsyncClient, small_blocks: None, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(prediction_stream, "MAX_ROW_BYTES", 2000)
+    lines = [json.dumps({"id": f"n{k}", "preset": TABLE1}) for k in range(30)]
+    body = "\n".join(lines) + "\n" + '{"id": "long", "preset": "' + "x" * 3000
+    r = await post(client, "/predict/stream", body, NDJSON)
+    answers = [json.loads(line) for line in r.text.splitlines()]
+    assert [a["id"] for a in answers[:30]] == [f"n{k}" for k in range(30)]
+    assert answers[30]["error"]["detail"].startswith("line 31: a row longer than 2,000 bytes")
