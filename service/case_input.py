@@ -81,7 +81,9 @@ RAIL_DIRECTIONAL = tuple(p for p in DOMAIN_LEAVES if p.startswith("rail."))
 #: The contact-direction leaf each vertical or lateral rail leaf takes its value from.
 FLAT_OF = {p: f"rail.{p.rsplit('.', 1)[1]}" for p in RAIL_DIRECTIONAL}
 _FIRST_OF_FLAT = {f: next(p for p in RAIL_DIRECTIONAL if FLAT_OF[p] == f) for f in RAIL_FLAT}
-_FIELD_OF = {path: name for name, path in CASE_LAYOUT.items()}
+#: The field of :class:`domain.batch.CaseBatch` of each domain leaf.
+FIELD_OF = {path: name for name, path in CASE_LAYOUT.items()}
+_FIELD_OF = FIELD_OF
 #: Leaves without which a case cannot be computed (the domain's defaulted fields aside).
 REQUIRED = frozenset(p for p in DOMAIN_LEAVES if _FIELD_OF[p] not in DEFAULTED_FIELDS)
 #: Leaves holding a label rather than a number.
@@ -600,7 +602,18 @@ def _missing(
 
 
 def build_batch(merged: MergedCases) -> CaseBatch:
-    """The domain's batch arrays of merged cases (an absent defaulted leaf is NaN)."""
+    """The domain's batch of merged cases."""
+    return CaseBatch.from_columns(batch_columns(merged))
+
+
+def batch_fields(merged: MergedCases) -> dict[str, Any]:
+    """The arrays of merged cases by the field names of :class:`domain.batch.CaseBatch`
+    (an absent defaulted leaf NaN, as the batch takes it)."""
+    return {_FIELD_OF[path]: array for path, array in batch_columns(merged).items()}
+
+
+def batch_columns(merged: MergedCases) -> dict[str, Any]:
+    """The domain's arrays of merged cases by leaf (an absent defaulted leaf is NaN)."""
     arrays: dict[str, Any] = {}
     complete: list[str] = []
     for path, column in merged.columns.items():
@@ -614,7 +627,7 @@ def build_batch(merged: MergedCases) -> CaseBatch:
     arrays.update(
         zip(complete, np.array([merged.columns[p] for p in complete], float), strict=True)
     )
-    return CaseBatch.from_columns(arrays)
+    return arrays
 
 
 def merged_cases(items: Sequence[Any], prefix: str) -> MergedCases:

@@ -10,12 +10,13 @@ from service.jobs import readiness
 from service.jobs.store import iso
 from service.openapi_spec import problem_responses
 from service.problems import ProblemError
-from service.routers import predict, presets, simulate, stability
+from service.routers import predict, presets, risk, simulate, stability
 from service.schemas import Readiness
 
 TAGS = [
     {"name": "predict", "description": "Analytical squeal prediction (Meehan 2020)."},
     {"name": "stability", "description": "Mode coupling regime and modal damping."},
+    {"name": "risk", "description": "Squeal risk under uncertain inputs."},
     {"name": "simulate", "description": "Nonlinear time-domain simulation jobs."},
     {"name": "presets", "description": "Published parameter sets."},
     {"name": "meta", "description": "Service health."},
@@ -38,6 +39,7 @@ def create_app() -> FastAPI:
     app.add_middleware(auth.ApiKeys)
     app.include_router(predict.router)
     app.include_router(stability.router)
+    app.include_router(risk.router)
     app.include_router(simulate.router)
     app.include_router(presets.router)
 

@@ -13,7 +13,7 @@ from pydantic.json_schema import models_json_schema
 from domain.parameters import PRESET_DESCRIPTIONS, PRESETS
 from service.auth import OPEN_PATHS
 from service.problems import PROBLEM_JSON, status_title
-from service.schemas import BatchRequest, Case, Problem, SimulationRequest
+from service.schemas import BatchRequest, Case, Problem, RiskRequest, SimulationRequest
 
 
 def _examples(model: type[BaseModel]) -> dict[str, Any]:
@@ -36,6 +36,15 @@ def _examples(model: type[BaseModel]) -> dict[str, Any]:
     if model is SimulationRequest:
         return {
             n: {**e, "value": {**e["value"], "simulation": {"duration": 1.0}}}
+            for n, e in one.items()
+        }
+    if model is RiskRequest:
+        uncertain = {
+            "creep.static_friction": {"kind": "uniform", "low": 0.3, "high": 0.6},
+            "operation.angle_of_attack": {"kind": "normal", "mean": 0.012, "sd": 0.004},
+        }
+        return {
+            n: {**e, "value": {**e["value"], "uncertainty": uncertain, "samples": 4096}}
             for n, e in one.items()
         }
     return one
@@ -117,6 +126,7 @@ def install(app: FastAPI) -> None:
                 (Case, "validation"),
                 (BatchRequest, "validation"),
                 (SimulationRequest, "validation"),
+                (RiskRequest, "validation"),
                 (Problem, "validation"),
             ],
             ref_template="#/components/schemas/{model}",

@@ -18,6 +18,7 @@ from domain.coupling import CouplingEffect, Regime
 from domain.curving import kinematic_angle_of_attack
 from domain.prediction import AmplitudeSource, AmplitudeStatus, ScopeWarning
 from service.jobs.status import JobStatus
+from service.struct_models import bounds as field_bounds
 
 _PI_2 = math.pi / 2
 #: Largest angle of attack a case may give [rad] (about 5.7°; curving gives a few mrad).
@@ -491,6 +492,101 @@ class SimulationRequest(Case):
     simulation: SimulationSettings | None = None
 
 
+#: Most inputs of a risk analysis.
+MAX_UNCERTAIN = 32
+#: Most samples of a risk analysis.
+MAX_SAMPLES = 1_000_000
+#: Most model evaluations of one risk analysis (samples × (inputs + 2) with sensitivity).
+MAX_EVALUATIONS = 10_000_000
+
+
+class _Spread(_Input):
+    relative: bool = Field(
+        default=False,
+        description="The parameters are factors of the case's own value of the field (so that "
+        "one specification serves every curve of a batch).",
+    )
+
+
+class UniformSpread(_Spread):
+    kind: Literal["uniform"]
+    low: float = Field(allow_inf_nan=False, description="Lower end, in the field's unit.")
+    high: float = Field(allow_inf_nan=False, description="Upper end, above low.")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> UniformSpread:
+        if not self.low < self.high:
+            raise ValueError("low must be below high")
+        return self
+
+
+class NormalSpread(_Spread):
+    kind: Literal["normal"]
+    mean: float = Field(allow_inf_nan=False, description="Mean, in the field's unit.")
+    sd: float = Field(gt=0, allow_inf_nan=False, description="Standard deviation, above 0.")
+
+
+class LognormalSpread(_Spread):
+    kind: Literal["lognormal"]
+    median: float = Field(gt=0, allow_inf_nan=False, description="Median, above 0.")
+    sigma: float = Field(
+        gt=0, le=5, allow_inf_nan=False, description="Standard deviation of the logarithm."
+    )
+
+
+class TriangularSpread(_Spread):
+    kind: Literal["triangular"]
+    low: float = Field(allow_inf_nan=False)
+    mode: float = Field(allow_inf_nan=False)
+    high: float = Field(allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _ordered(self) -> TriangularSpread:
+        if not (self.low <= self.mode <= self.high and self.low < self.high):
+            raise ValueError("low <= mode <= high, with low below high")
+        return self
+
+
+Spread = Annotated[
+    UniformSpread | NormalSpread | LognormalSpread | TriangularSpread,
+    Field(discriminator="kind"),
+]
+
+
+class RiskSettings(_Input):
+    """What is uncertain, and how it is sampled (the fields a risk request adds to a case)."""
+
+    uncertainty: dict[str, Spread] = Field(
+        min_length=1,
+        max_length=MAX_UNCERTAIN,
+        description="Dotted case field (as a CSV column: creep.static_friction, "
+        "operation.angle_of_attack, contact.angle, rail.vertical.damping, wheel.damping, "
+        "operation.curve_radius, …) → its distribution: uniform {low, high}, normal {mean, "
+        "sd}, lognormal {median, sigma}, triangular {low, mode, high}, by `kind`; drawn "
+        "within the field's valid range (the distribution truncated to it).",
+    )
+    samples: WholeNumber = Field(
+        default=20_000, ge=2, le=MAX_SAMPLES, description="Samples of the uncertain fields."
+    )
+    seed: WholeNumber = Field(
+        default=0, ge=0, le=2**63 - 1, description="The same request and seed give the same answer."
+    )
+    method: Literal["sobol", "random"] = Field(
+        default="sobol",
+        description="sobol: scrambled Sobol points (scipy.stats.qmc); random: pseudo-random.",
+    )
+    sensitivity: bool = Field(
+        default=True,
+        description="Sobol indices of each field (samples × (fields + 2) evaluations).",
+    )
+
+
+class RiskRequest(Case, RiskSettings):
+    """A case and the uncertainty of its fields."""
+
+    model_config = ConfigDict(json_schema_extra=_CASE_FORMS)
+
+
 # ---------------------------------------------------------------- responses
 
 
@@ -731,6 +827,60 @@ class WheelStability(Stability):
     )
 
 
+class Percentiles(_Output):
+    p5: float
+    p50: float
+    p95: float
+
+
+class SobolIndex(_Output):
+    first_order: float | None = Field(description="First-order Sobol index S_i [-].")
+    total: float | None = Field(description="Total Sobol index S_Ti (Jansen) [-].")
+    first_order_interval: list[float | None] = Field(description="95 % interval of S_i.")
+    total_interval: list[float | None] = Field(description="95 % interval of S_Ti.")
+
+
+class FieldSensitivity(_Output):
+    squeal: SobolIndex = Field(description="Of the squeal indicator (0 or 1).")
+    spl: SobolIndex = Field(
+        description="Of the SPL over the samples that squeal with a level: what moves the "
+        "level given squeal."
+    )
+
+
+class Risk(_Output):
+    samples: int = Field(description="Samples drawn.")
+    probability: float | None = Field(
+        description="Fraction of the samples that squeal (of those the model has an answer "
+        "for); null where it has none."
+    )
+    probability_interval: list[float] = Field(
+        description="Wilson's 95 % interval of the probability."
+    )
+    spl: Percentiles | None = Field(
+        description="5th, 50th and 95th percentiles of the SPL of the squealing samples with a "
+        "level [dB]; null without one."
+    )
+    frequency: Percentiles | None = Field(
+        description="Percentiles of the squeal frequency of the squealing samples [Hz]."
+    )
+    regimes: dict[str, float] = Field(description="Fraction of the samples in each regime.")
+    amplitude_status: dict[str, float] = Field(
+        description="Fraction of the samples in each amplitude status."
+    )
+    out_of_scope: float = Field(
+        description="Fraction of the samples with a scope warning of the analytical model "
+        "(reverse_sliding, high_spl, non_proportional_damping, slip_region, unbounded, "
+        "stiffness_coupling, closed_form_disagrees)."
+    )
+    uncomputed: float = Field(
+        description="Fraction of the samples the model has no answer for (left out of the rest)."
+    )
+    sensitivity: dict[str, FieldSensitivity] | None = Field(
+        default=None, description="Sobol indices by uncertain field (with risk.sensitivity)."
+    )
+
+
 class Readiness(_Output):
     status: Literal["ready"]
     workers_ready_at: str = Field(description="When a worker had its kernel loaded.")
@@ -874,25 +1024,25 @@ class JobList(_Output):
 # ---------------------------------------------------------------- quantities
 
 
-def _quantities(model: type[BaseModel], prefix: str = "") -> dict[str, tuple[str, str]]:
-    """(unit, allowed interval) of every physical number of a body, by dotted path."""
+def _quantities(
+    model: type[BaseModel], prefix: str = "", limits: dict[str, dict[str, float]] | None = None
+) -> dict[str, tuple[str, str]]:
+    """(unit, allowed interval) of every physical number of a body, by dotted path; its
+    bounds into ``limits``."""
     found: dict[str, tuple[str, str]] = {}
     for name, info in model.model_fields.items():
         path = f"{prefix}{name}"
         for sub in (info.annotation, *getattr(info.annotation, "__args__", ())):
             if isinstance(sub, type) and issubclass(sub, BaseModel):
-                found.update(_quantities(sub, f"{path}."))
+                found.update(_quantities(sub, f"{path}.", limits))
             for item in getattr(sub, "__args__", ()) if get_origin(sub) is list else ():
                 if isinstance(item, type) and issubclass(item, BaseModel):
-                    found.update(_quantities(item, f"{path}.*."))  # every item alike
+                    found.update(_quantities(item, f"{path}.*.", limits))  # every item alike
         extra = info.json_schema_extra
         if isinstance(extra, dict) and "unit" in extra:
-            bounds = {
-                k: getattr(m, k)
-                for m in info.metadata
-                for k in ("gt", "ge", "le", "lt")
-                if hasattr(m, k)
-            }
+            bounds = field_bounds(info.metadata)
+            if limits is not None:
+                limits[path] = bounds
             found[path] = (
                 str(extra["unit"]),
                 interval(bounds.get("gt"), bounds.get("ge"), bounds.get("le"), bounds.get("lt")),
@@ -900,5 +1050,7 @@ def _quantities(model: type[BaseModel], prefix: str = "") -> dict[str, tuple[str
     return found
 
 
+#: The bounds (gt, ge, lt, le) of every physical number of a case or a simulation request.
+BOUNDS: dict[str, dict[str, float]] = {}
 #: Unit and allowed interval of every physical number of a case or a simulation request.
-QUANTITIES: dict[str, tuple[str, str]] = _quantities(SimulationRequest)
+QUANTITIES: dict[str, tuple[str, str]] = _quantities(SimulationRequest, "", BOUNDS)

@@ -57,6 +57,10 @@ JUSTIFIED = (
     ("POST /predict/batch", "ST202", re.compile(r"Content-Type: text/csv")),
     # So is a stream's, CSV or NDJSON: its header or its lines name the fields.
     ("POST /predict/stream", "ST202", re.compile(r"Content-Type: (text/csv|application/x-ndjson)")),
+    # A risk analysis's uncertain fields are named by keys the schema cannot list (case
+    # fields, those the case gives a value of where relative), and their distributions must
+    # put weight inside the field's range: relations of the keys and the case.
+    ("POST /risk", "ST202", re.compile(r"uncertainty\.|too many evaluations")),
     # DELETE /simulate/{id} cancels a job; the job stays, cancelled, until it expires.
     ("Stateful tests", "ST301", re.compile(r"DELETE /simulate/")),
 )
@@ -109,4 +113,4 @@ def test_schemathesis_finds_nothing_unjustified(tmp_path: Path) -> None:
         )
     ]
     assert not unjustified, report[-6000:]
-    assert re.search(r"Tested: (\d+)", report) and "Selected: 13/13" in report
+    assert re.search(r"Tested: (\d+)", report) and "Selected: 14/14" in report

@@ -1,0 +1,392 @@
+"""Squeal risk under uncertain inputs: the probability that a case squeals, the spread of its
+level and frequency, and the Sobol indices of what drives them.
+
+The inputs a track owner does not know to three digits (friction, angle of attack, contact
+angle, damping) are given distributions, truncated to the field's valid range; a design of
+samples (scrambled Sobol points, or pseudo-random ones) is pushed through the analytical
+prediction in one batch (:func:`domain.prediction.predict`, in chunks), and the verdicts and
+levels are summarised (docs/MODEL.md §11).
+
+References
+----------
+.. [1] P. A. Meehan, "Prediction of wheel squeal noise under mode coupling",
+   J. Sound Vib. 465 (2020) 115025 (the model sampled).
+.. [2] A. Saltelli et al., "Variance based sensitivity analysis of model output. Design and
+   estimator for the total sensitivity index", Comput. Phys. Commun. 181 (2010) 259–270
+   (the design A, B, A_B^(i), the first-order estimator and Jansen's total estimator).
+.. [3] E. B. Wilson, "Probable inference, the law of succession, and statistical
+   inference", J. Am. Stat. Assoc. 22 (1927) 209–212 (the probability's interval).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import stats
+from scipy.stats import qmc
+
+from domain.arrays import Array
+from domain.wheel_modes import dominant_modes
+
+Kind = Literal["uniform", "normal", "lognormal", "triangular"]
+Method = Literal["sobol", "random"]
+#: The normal quantile of a two-sided 95 % interval.
+Z95 = 1.959963984540054
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """A distribution of one input, truncated to ``[low, high]`` (the field's valid range).
+
+    Parameters by kind, in the field's unit: ``uniform`` (low, high), ``normal`` (mean, sd),
+    ``lognormal`` (median, sigma: the sd of the logarithm), ``triangular`` (low, mode,
+    high).
+
+    Examples
+    --------
+    >>> d = Distribution("normal", (0.4, 0.1), low=0.0, high=0.45)
+    >>> float(d.quantile(np.array([0.5]))[0]) < 0.4  # the median of what is left
+    True
+    """
+
+    kind: Kind
+    parameters: tuple[float, ...]
+    low: float = -math.inf
+    high: float = math.inf
+
+    def _frozen(self) -> Any:
+        p = self.parameters
+        if self.kind == "uniform":
+            return stats.uniform(loc=p[0], scale=p[1] - p[0])
+        if self.kind == "normal":
+            return stats.norm(loc=p[0], scale=p[1])
+        if self.kind == "lognormal":
+            return stats.lognorm(s=p[1], scale=p[0])
+        return stats.triang(c=(p[1] - p[0]) / (p[2] - p[0]), loc=p[0], scale=p[2] - p[0])
+
+    def mass(self) -> float:
+        """The probability the untruncated distribution puts inside ``[low, high]``."""
+        d = self._frozen()
+        return float(d.cdf(self.high) - d.cdf(self.low))
+
+    def quantile(self, u: Array) -> Array:
+        """The values of unit samples ``u``: the inverse distribution function of the
+        distribution truncated to ``[low, high]`` (``u`` mapped onto ``[F(low), F(high)]``),
+        which keeps a low-discrepancy design's spread."""
+        d = self._frozen()
+        lo, hi = d.cdf(self.low), d.cdf(self.high)
+        x: Array = np.clip(d.ppf(lo + np.asarray(u) * (hi - lo)), self.low, self.high)
+        return x
+
+
+def unit_design(samples: int, dimensions: int, seed: int, method: Method) -> tuple[Array, Array]:
+    """Two independent unit designs A and B, each ``samples`` × ``dimensions``: the halves of
+    one scrambled Sobol design of 2·dimensions (the first ``samples`` points of a power of
+    two), or of pseudo-random numbers (numpy's PCG64 from ``seed``)."""
+    if method == "sobol":
+        points = qmc.Sobol(d=2 * dimensions, scramble=True, seed=seed)
+        u = points.random_base2(max(1, math.ceil(math.log2(samples))))[:samples]
+    else:
+        u = np.random.default_rng(seed).random((samples, 2 * dimensions))
+    return u[:, :dimensions], u[:, dimensions:]
+
+
+@dataclass(frozen=True)
+class SobolIndices:
+    """First-order and total Sobol indices of one output, with 95 % intervals."""
+
+    first_order: Array  #: S_i, one per input
+    total: Array  #: S_Ti
+    first_order_interval: Array  #: (inputs, 2)
+    total_interval: Array  #: (inputs, 2)
+
+
+def sobol_indices(f_a: Array, f_b: Array, f_ab: Array) -> SobolIndices:
+    """First-order (Saltelli 2010, (b) of Table 2) and total (Jansen) Sobol indices.
+
+    .. math::
+
+        S_i = \\frac{\\langle f(B)\\,(f(A_B^{(i)}) - f(A)) \\rangle}{V}, \\qquad
+        S_{Ti} = \\frac{\\langle (f(A) - f(A_B^{(i)}))^2 \\rangle}{2 V}
+
+    with V the variance of f over A and B together. A row where an output is NaN (no level)
+    is left out of the terms that use it. The intervals are ± 1.96 standard errors of the
+    terms' means (the variance's own error neglected).
+
+    Parameters
+    ----------
+    f_a, f_b : array, (samples,)
+        The output over designs A and B.
+    f_ab : array, (inputs, samples)
+        The output over A with input i's column taken from B.
+
+    Examples
+    --------
+    f = x₀ + 2 x₁ on uniform inputs: S = (1/5, 4/5), additive, so S_T = S.
+
+    >>> a, b = unit_design(4096, 2, 0, "sobol")
+    >>> f = lambda x: x[:, 0] + 2 * x[:, 1]
+    >>> ab = np.stack([np.where(np.arange(2) == i, b, a) for i in range(2)])
+    >>> s = sobol_indices(f(a), f(b), np.stack([f(x) for x in ab]))
+    >>> s.first_order.round(2), s.total.round(2)
+    (array([0.2, 0.8]), array([0.2, 0.8]))
+    """
+    both = np.concatenate([f_a, f_b])
+    v = float(np.nanvar(both))
+    inputs = f_ab.shape[0]
+    first = np.full(inputs, np.nan)
+    total = np.full(inputs, np.nan)
+    first_iv = np.full((inputs, 2), np.nan)
+    total_iv = np.full((inputs, 2), np.nan)
+    if not v > 0:
+        # A constant output: no input moves it.
+        zero = np.zeros(inputs)
+        return SobolIndices(zero, zero.copy(), np.zeros((inputs, 2)), np.zeros((inputs, 2)))
+    for i in range(inputs):
+        s_terms = f_b * (f_ab[i] - f_a) / v
+        t_terms = (f_a - f_ab[i]) ** 2 / (2 * v)
+        for terms, out, iv in ((s_terms, first, first_iv), (t_terms, total, total_iv)):
+            kept = terms[np.isfinite(terms)]
+            if kept.size < 2:
+                continue
+            mean = float(kept.mean())
+            half = Z95 * float(kept.std(ddof=1)) / math.sqrt(kept.size)
+            out[i] = mean
+            iv[i] = (mean - half, mean + half)
+    return SobolIndices(first, total, first_iv, total_iv)
+
+
+def probability_interval(hits: int, samples: int) -> tuple[float, float]:
+    """Wilson's 95 % score interval of a probability seen ``hits`` times in ``samples``.
+
+    Examples
+    --------
+    >>> [round(x, 3) for x in probability_interval(50, 100)]
+    [0.404, 0.596]
+    """
+    if samples == 0:
+        return (0.0, 1.0)
+    p = hits / samples
+    z2 = Z95**2
+    centre = (p + z2 / (2 * samples)) / (1 + z2 / samples)
+    half = Z95 * math.sqrt(p * (1 - p) / samples + z2 / (4 * samples**2)) / (1 + z2 / samples)
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+@dataclass(frozen=True)
+class Evaluations:
+    """What the prediction says of every evaluated sample (one entry per sample)."""
+
+    squeal: NDArray[np.bool_]
+    spl: NDArray[np.float64]  #: NaN without a level
+    frequency: NDArray[np.float64]
+    regime: NDArray[np.int8]
+    amplitude_status: NDArray[np.int8]
+    warned: NDArray[np.bool_]  #: a scope warning of the analytical model applies
+    computed: NDArray[np.bool_]  #: the model has an answer for it
+
+    @staticmethod
+    def concatenate(parts: Sequence[Evaluations]) -> Evaluations:
+        return Evaluations(
+            *(
+                np.concatenate([getattr(p, f) for p in parts])
+                for f in Evaluations.__dataclass_fields__
+            )
+        )
+
+    def take(self, rows: slice) -> Evaluations:
+        return Evaluations(*(getattr(self, f)[rows] for f in Evaluations.__dataclass_fields__))
+
+
+#: Evaluations per call of the model: bounds a design's memory (the case arrays of one
+#: chunk), whatever the samples.
+CHUNK = 200_000
+
+
+@dataclass(frozen=True)
+class RiskDesign:
+    """The samples of a risk analysis: each input's values over designs A and B."""
+
+    a: Array  #: (samples, inputs) values
+    b: Array
+
+    @property
+    def samples(self) -> int:
+        return int(self.a.shape[0])
+
+    def rows(self, sensitivity: bool) -> Array:
+        """Every evaluated row of inputs: A alone, or A, B and each A_B^(i)."""
+        if not sensitivity:
+            return self.a
+        d = self.a.shape[1]
+        ab = [np.where(np.arange(d) == i, self.b, self.a) for i in range(d)]
+        return np.concatenate([self.a, self.b, *ab])
+
+
+def design(
+    distributions: Sequence[Distribution], samples: int, seed: int, method: Method
+) -> RiskDesign:
+    """The input values of ``samples`` draws of each distribution (designs A and B)."""
+    ua, ub = unit_design(samples, len(distributions), seed, method)
+    a = np.column_stack([d.quantile(ua[:, k]) for k, d in enumerate(distributions)])
+    b = np.column_stack([d.quantile(ub[:, k]) for k, d in enumerate(distributions)])
+    return RiskDesign(a, b)
+
+
+def evaluate(rows: Array, model: Callable[[Array], Evaluations], chunk: int = CHUNK) -> Evaluations:
+    """The model over every row of inputs, ``chunk`` rows a call."""
+    return Evaluations.concatenate(
+        [model(rows[k : k + chunk]) for k in range(0, max(rows.shape[0], 1), chunk)]
+    )
+
+
+@dataclass(frozen=True)
+class SquealRisk:
+    """The summary of a risk analysis; see docs/MODEL.md §11."""
+
+    samples: int
+    probability: float
+    probability_interval: tuple[float, float]
+    spl: Mapping[str, float] | None  #: p5, p50, p95 over squealing samples with a level [dB]
+    frequency: Mapping[str, float] | None  #: p5, p50, p95 over squealing samples [Hz]
+    regimes: Mapping[int, float]  #: fraction of samples in each Regime code
+    amplitude_status: Mapping[int, float]  #: fraction in each AmplitudeStatus code
+    out_of_scope: float  #: fraction of samples with a scope warning
+    uncomputed: float  #: fraction of samples the model has no answer for
+    squeal_indices: SobolIndices | None
+    spl_indices: SobolIndices | None
+
+
+def _percentiles(values: Array) -> dict[str, float] | None:
+    kept = values[np.isfinite(values)]
+    if kept.size == 0:
+        return None
+    p5, p50, p95 = np.percentile(kept, [5, 50, 95])
+    return {"p5": float(p5), "p50": float(p50), "p95": float(p95)}
+
+
+def _fractions(codes: NDArray[np.int8]) -> dict[int, float]:
+    values, counts = np.unique(codes, return_counts=True)
+    return {int(v): float(c) / codes.size for v, c in zip(values, counts, strict=True)}
+
+
+def summarise(found: Evaluations, samples: int, sensitivity: bool) -> SquealRisk:
+    """The risk of the evaluations of a design (A first; with ``sensitivity``, then B and
+    each A_B^(i)). Samples the model has no answer for are left out of the probability and
+    of every other figure, and counted apart."""
+    a = found.take(slice(0, samples))
+    ok = a.computed
+    n = int(ok.sum())
+    hits = int((a.squeal & ok).sum())
+    squealing = a.squeal & ok
+    squeal_ix = spl_ix = None
+    if sensitivity:
+        d = (found.squeal.size // samples) - 2
+        f = np.where(found.computed, found.squeal.astype(float), np.nan)
+        level = np.where(found.computed & found.squeal, found.spl, np.nan)
+        blocks = [slice(k * samples, (k + 1) * samples) for k in range(d + 2)]
+        squeal_ix = sobol_indices(f[blocks[0]], f[blocks[1]], np.stack([f[b] for b in blocks[2:]]))
+        spl_ix = sobol_indices(
+            level[blocks[0]], level[blocks[1]], np.stack([level[b] for b in blocks[2:]])
+        )
+    return SquealRisk(
+        samples=samples,
+        probability=hits / n if n else math.nan,
+        probability_interval=probability_interval(hits, n),
+        spl=_percentiles(a.spl[squealing]),
+        frequency=_percentiles(a.frequency[squealing]),
+        regimes=_fractions(a.regime[ok]),
+        amplitude_status=_fractions(a.amplitude_status[ok]),
+        out_of_scope=float((a.warned & ok).sum()) / max(n, 1),
+        uncomputed=1.0 - n / samples,
+        squeal_indices=squeal_ix,
+        spl_indices=spl_ix,
+    )
+
+
+#: Inputs that are no field of a batch but the curve geometry the angle of attack is
+#: estimated from (domain.curving).
+CURVING_INPUTS = ("curve_radius", "wheelbase")
+
+
+@dataclass(frozen=True)
+class Input:
+    """One uncertain input: a field of :class:`domain.batch.CaseBatch` (or one of
+    :data:`CURVING_INPUTS`), its distribution, and whether its values are factors of the
+    case's own (``relative``)."""
+
+    field: str
+    distribution: Distribution
+    relative: bool = False
+
+
+def case_model(
+    base: Mapping[str, Array],
+    inputs: Sequence[Input],
+    curving: tuple[float, float] | None = None,
+    workers: int | None = None,
+) -> Callable[[Array], Evaluations]:
+    """The model of one case whose ``inputs`` vary: rows of input values to evaluations.
+
+    ``base`` holds every field of the case as an array over its wheel modes (one entry for
+    a wheel of one mode; NaN where a defaulted field is absent, so that an absent mode angle
+    follows a sampled contact angle). A sample squeals where any wheel mode does, with the
+    level and frequency of the dominant one (:func:`domain.wheel_modes.dominant_modes`: the
+    largest growth rate). ``curving`` is the case's (curve radius, wheelbase) where its
+    angle of attack is estimated from them.
+    """
+    from domain.batch import CaseBatch
+    from domain.curving import kinematic_angle_of_attack
+    from domain.prediction import ScopeWarning, predict
+
+    out_of_scope = int(
+        ScopeWarning.REVERSE_SLIDING
+        | ScopeWarning.HIGH_SPL
+        | ScopeWarning.NON_PROPORTIONAL_DAMPING
+        | ScopeWarning.SLIP_REGION
+        | ScopeWarning.UNBOUNDED
+        | ScopeWarning.STIFFNESS_COUPLING
+        | ScopeWarning.CLOSED_FORM_DISAGREES
+    )
+
+    def model(x: Array) -> Evaluations:
+        values: dict[str, Any] = {name: np.asarray(v)[None, :] for name, v in base.items()}
+        radius: Any = None if curving is None else curving[0]
+        wheelbase: Any = None if curving is None else curving[1]
+        for k, given in enumerate(inputs):
+            column = x[:, k][:, None]
+            if given.field == "curve_radius":
+                radius = radius * column if given.relative else column
+            elif given.field == "wheelbase":
+                wheelbase = wheelbase * column if given.relative else column
+            else:
+                own = values[given.field]
+                values[given.field] = own * column if given.relative else column
+        if any(i.field in CURVING_INPUTS for i in inputs):
+            values["angle_of_attack"] = kinematic_angle_of_attack(wheelbase, radius)
+        # One flat batch of samples × modes: the compiled loops' one-dimensional signature.
+        n, modes = x.shape[0], next(iter(base.values())).shape[0]
+        flat = {k: np.broadcast_to(v, (n, modes)).ravel() for k, v in values.items()}
+        p = predict(CaseBatch.from_arrays(**flat), workers=workers)
+        counts = np.full(n, modes)
+        rows = dominant_modes(p.growth_rate, counts)
+
+        def pick(a: Any) -> Any:
+            return np.asarray(a)[rows]
+
+        return Evaluations(
+            squeal=pick(p.squeal),
+            spl=pick(p.spl),
+            frequency=pick(p.frequency),
+            regime=pick(p.regime),
+            amplitude_status=pick(p.amplitude_status),
+            warned=pick((p.warnings.astype(np.int64) & out_of_scope) != 0),
+            computed=np.asarray(p.computed().reshape(n, modes).all(axis=1)),
+        )
+
+    return model

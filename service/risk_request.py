@@ -1,0 +1,157 @@
+"""POST /risk: a case and the distributions of its uncertain fields, to the domain's risk
+analysis (:mod:`domain.risk`) and back, every field named by its dotted path."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from pydantic import ValidationError
+
+from domain.risk import CURVING_INPUTS, Distribution, Input, case_model, design, evaluate, summarise
+from service import case_input
+from service.body_validation import readable
+from service.case_input import CURVING, DOMAIN_LEAVES, FIELD_OF, LABEL_LEAVES, batch_fields
+from service.problems import ProblemError, from_validation_errors
+from service.schemas import (
+    AMPLITUDE_STATUS_LABELS,
+    BOUNDS,
+    MAX_EVALUATIONS,
+    QUANTITIES,
+    REGIME_LABELS,
+    Case,
+    RiskRequest,
+    RiskSettings,
+)
+
+#: The fields a risk analysis may make uncertain: every number of the domain's case, and the
+#: curve geometry where the case gives it.
+UNCERTAIN = tuple(p for p in DOMAIN_LEAVES if p not in LABEL_LEAVES) + CURVING
+
+
+def _problem(field: str, message: str) -> ProblemError:
+    where = f"uncertainty.{field}"
+    return ProblemError(
+        422, f"{where}: {message}", [{"field": where, "message": message, "type": "value_error"}]
+    )
+
+
+def _range(path: str) -> tuple[float, float]:
+    """The field's valid range, its open ends moved in by one float."""
+    b = BOUNDS[path]
+    low = math.nextafter(b["gt"], math.inf) if "gt" in b else b.get("ge", -math.inf)
+    high = math.nextafter(b["lt"], -math.inf) if "lt" in b else b.get("le", math.inf)
+    return low, high
+
+
+def _parameters(spread: Any) -> tuple[str, tuple[float, ...]]:
+    kind = spread.kind
+    if kind == "uniform":
+        return kind, (spread.low, spread.high)
+    if kind == "normal":
+        return kind, (spread.mean, spread.sd)
+    if kind == "lognormal":
+        return kind, (spread.median, spread.sigma)
+    return kind, (spread.low, spread.mode, spread.high)
+
+
+def _input(
+    path: str, spread: Any, base: dict[str, Any], curving: tuple[float, float] | None
+) -> Input:
+    """One uncertain field as the domain's input: its distribution truncated to the field's
+    range (for a relative one, the range of the factor that keeps every wheel mode's value
+    in range)."""
+    if path not in UNCERTAIN:
+        raise _problem(path, "not a number of the case (fields are dotted, as wheel.damping)")
+    if path in CURVING and curving is None:
+        raise _problem(path, "the case gives an angle of attack, not the curve geometry")
+    name = path.rsplit(".", 1)[1] if path in CURVING else FIELD_OF[path]
+    low, high = _range(path)
+    unit = QUANTITIES[path][0]
+    if spread.relative:
+        own = np.atleast_1d(
+            (curving[CURVING_INPUTS.index(name)] if curving else math.nan)
+            if path in CURVING
+            else base[name]
+        ).astype(float)
+        if not np.isfinite(own).all() or (own == 0).any():
+            raise _problem(path, "relative: the case gives no non-zero value of the field")
+        ends = np.sort(np.stack([low / own, high / own]), axis=0)
+        low, high = float(ends[0].max()), float(ends[1].min())
+    kind, parameters = _parameters(spread)
+    distribution = Distribution(kind, parameters, low, high)  # type: ignore[arg-type]
+    if not distribution.mass() > 1e-9:
+        shown = "" if unit == "-" else f" {unit}"
+        raise _problem(
+            path,
+            f"the distribution puts no weight inside the field's range {QUANTITIES[path][1]}"
+            f"{shown}{' (as factors of the case value)' if spread.relative else ''}",
+        )
+    return Input(name, distribution, spread.relative)
+
+
+def _nullable(x: float) -> float | None:
+    return x if math.isfinite(x) else None
+
+
+def _index(ix: Any, k: int) -> dict[str, Any]:
+    return {
+        "first_order": _nullable(float(ix.first_order[k])),
+        "total": _nullable(float(ix.total[k])),
+        "first_order_interval": [_nullable(float(v)) for v in ix.first_order_interval[k]],
+        "total_interval": [_nullable(float(v)) for v in ix.total_interval[k]],
+    }
+
+
+def risk(body: bytes) -> dict[str, Any]:
+    """The answer of a POST /risk body (the Risk schema)."""
+    try:
+        request = RiskRequest.model_validate_json(readable(body))
+    except ValidationError as exc:
+        raise from_validation_errors(exc.errors()) from None
+    case = Case.model_validate(request.model_dump(exclude=set(RiskSettings.model_fields)))
+    merged = case_input.merged_cases([case], "")
+    base = batch_fields(merged)
+    curving = None
+    if merged.curving is not None:
+        curving = (merged.curving[CURVING[0]][0], merged.curving[CURVING[1]][0])
+    paths = list(request.uncertainty)
+    if "operation.angle_of_attack" in paths and any(p in CURVING for p in paths):
+        raise _problem(
+            "operation.angle_of_attack",
+            "give the angle of attack or the curve geometry uncertain, not both",
+        )
+    inputs = [_input(p, request.uncertainty[p], base, curving) for p in paths]
+    samples, sensitivity = request.samples, request.sensitivity
+    evaluations = samples * (len(inputs) + 2 if sensitivity else 1)
+    if evaluations > MAX_EVALUATIONS:
+        raise ProblemError(
+            422,
+            f"samples: {samples:,} samples of {len(inputs)} fields make {evaluations:,} model "
+            f"evaluations with sensitivity; at most {MAX_EVALUATIONS:,}.",
+            [{"field": "samples", "message": "too many evaluations", "type": "value_error"}],
+        )
+    found = design([i.distribution for i in inputs], samples, request.seed, request.method)
+    result = summarise(
+        evaluate(found.rows(sensitivity), case_model(base, inputs, curving)), samples, sensitivity
+    )
+    answer: dict[str, Any] = {
+        "samples": result.samples,
+        "probability": _nullable(result.probability),
+        "probability_interval": list(result.probability_interval),
+        "spl": result.spl,
+        "frequency": result.frequency,
+        "regimes": {REGIME_LABELS[c]: f for c, f in result.regimes.items()},
+        "amplitude_status": {
+            AMPLITUDE_STATUS_LABELS[c]: f for c, f in result.amplitude_status.items()
+        },
+        "out_of_scope": result.out_of_scope,
+        "uncomputed": result.uncomputed,
+    }
+    if result.squeal_indices is not None and result.spl_indices is not None:
+        answer["sensitivity"] = {
+            p: {"squeal": _index(result.squeal_indices, k), "spl": _index(result.spl_indices, k)}
+            for k, p in enumerate(paths)
+        }
+    return answer

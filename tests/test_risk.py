@@ -1,0 +1,179 @@
+"""Squeal risk under uncertainty (issue 11, point 1), each figure against an independent
+oracle: the probability against the squealing interval found by a root finder, the Sobol
+indices against what the model's structure implies, the truncation against scipy's own
+truncated distributions."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import httpx
+import numpy as np
+import pytest
+from scipy import optimize, stats
+
+from domain.batch import CaseBatch
+from domain.parameters import MEEHAN2020
+from domain.prediction import predict
+from domain.risk import Distribution, probability_interval
+
+pytestmark = pytest.mark.anyio
+
+TABLE1 = "meehan2020"
+
+
+async def risk(client: httpx.AsyncClient, body: dict[str, Any]) -> httpx.Response:
+    return await client.post(
+        "/risk", content=json.dumps(body), headers={"content-type": "application/json"}
+    )
+
+
+def _growth(angle: float) -> float:
+    return float(predict(CaseBatch.from_case(MEEHAN2020, angle_of_attack=angle)).growth_rate[0])
+
+
+async def test_probability_is_the_squealing_interval(client: httpx.AsyncClient) -> None:
+    # Table 1 squeals above the angle of attack where the creep curve's slope turns
+    # negative enough: found here by brentq on the verdict's growth rate.
+    low, high = 0.002, 0.02
+    onset = optimize.brentq(_growth, low, high, xtol=1e-12)
+    expected = (high - onset) / (high - low)
+    body = {
+        "preset": TABLE1,
+        "uncertainty": {"operation.angle_of_attack": {"kind": "uniform", "low": low, "high": high}},
+        "samples": 65536,
+    }
+    answer = (await risk(client, body)).json()
+    assert answer["probability"] == pytest.approx(expected, abs=2e-4)  # Sobol: error ~1/n
+    lo, hi = answer["probability_interval"]
+    assert lo < expected < hi
+    # One uncertain field explains all of the indicator's variance.
+    s = answer["sensitivity"]["operation.angle_of_attack"]["squeal"]
+    assert s["first_order"] == pytest.approx(1, abs=0.02)
+    assert s["total"] == pytest.approx(1, abs=0.02)
+
+
+async def test_a_field_that_cannot_change_the_verdict_has_no_index(
+    client: httpx.AsyncClient,
+) -> None:
+    body = {
+        "preset": TABLE1,
+        "uncertainty": {
+            "operation.angle_of_attack": {"kind": "uniform", "low": 0.004, "high": 0.02},
+            "acoustics.spl_offset": {"kind": "uniform", "low": 120, "high": 140},
+        },
+        "samples": 8192,
+    }
+    answer = (await risk(client, body)).json()
+    offset = answer["sensitivity"]["acoustics.spl_offset"]
+    # (9) adds the offset to the level: it never moves the verdict, and moves the level.
+    assert offset["squeal"]["total"] == 0.0 and offset["squeal"]["first_order"] == 0.0
+    assert offset["spl"]["total"] > 0.1
+    assert answer["sensitivity"]["operation.angle_of_attack"]["squeal"]["total"] > 0.9
+
+
+async def test_the_same_seed_gives_the_same_answer(client: httpx.AsyncClient) -> None:
+    body = {
+        "preset": TABLE1,
+        "uncertainty": {
+            "creep.static_friction": {"kind": "normal", "mean": 0.45, "sd": 0.1},
+            "contact.angle": {"kind": "triangular", "low": 0, "mode": 0.1, "high": 0.3},
+        },
+        "samples": 4096,
+        "method": "random",
+        "seed": 7,
+    }
+    a, b = (await risk(client, body)).json(), (await risk(client, body)).json()
+    assert a == b
+    c = (await risk(client, {**body, "seed": 8})).json()
+    assert c != a and c["probability"] == pytest.approx(a["probability"], abs=0.05)
+
+
+async def test_relative_spreads_are_factors_of_the_case(client: httpx.AsyncClient) -> None:
+    damping = MEEHAN2020["wheel"]["damping"]
+    relative = {"wheel.damping": {"kind": "uniform", "low": 0.5, "high": 4, "relative": True}}
+    absolute = {"wheel.damping": {"kind": "uniform", "low": 0.5 * damping, "high": 4 * damping}}
+    base = {"preset": TABLE1, "samples": 2048, "contact": {"angle": 0.16}}
+    a = (await risk(client, {**base, "uncertainty": relative})).json()
+    b = (await risk(client, {**base, "uncertainty": absolute})).json()
+    assert a["probability"] == pytest.approx(b["probability"], abs=1e-12)
+    assert a["spl"] == pytest.approx(b["spl"])
+
+
+def test_samples_are_drawn_inside_the_field_truncated_as_scipy_truncates() -> None:
+    # A friction coefficient of 0.1 ± 0.1, truncated to (0, 2]: scipy's truncnorm is the
+    # oracle of the truncated distribution's mean and quantiles.
+    d = Distribution("normal", (0.1, 0.1), low=math.nextafter(0, 1), high=2.0)
+    u = (np.arange(20_000) + 0.5) / 20_000
+    x = d.quantile(u)
+    assert x.min() > 0 and x.max() <= 2
+    oracle = stats.truncnorm((0 - 0.1) / 0.1, (2 - 0.1) / 0.1, loc=0.1, scale=0.1)
+    assert x.mean() == pytest.approx(oracle.mean(), rel=1e-3)
+    assert np.quantile(x, [0.05, 0.5, 0.95]) == pytest.approx(
+        oracle.ppf([0.05, 0.5, 0.95]), rel=1e-3
+    )
+
+
+@pytest.mark.parametrize(("hits", "samples"), [(80, 400), (0, 50), (50, 50), (7, 10_000)])
+def test_wilson_interval_is_scipys(hits: int, samples: int) -> None:
+    oracle = stats.binomtest(hits, samples).proportion_ci(0.95, method="wilson")
+    assert probability_interval(hits, samples) == pytest.approx((oracle.low, oracle.high))
+
+
+async def test_a_wheel_of_modes_squeals_when_any_mode_does(client: httpx.AsyncClient) -> None:
+    modes = [
+        {"mass": 74.5, "damping": 103.0, "stiffness": 3.57e9},
+        {"mass": 60.0, "damping": 5000.0, "stiffness": 8e9},  # heavily damped: never squeals
+    ]
+    uncertain = {"operation.angle_of_attack": {"kind": "uniform", "low": 0.002, "high": 0.02}}
+    one = {"preset": TABLE1, "uncertainty": uncertain, "samples": 4096}
+    both = {**one, "wheel": {"modes": modes}}
+    a, b = (await risk(client, one)).json(), (await risk(client, both)).json()
+    assert b["probability"] == a["probability"]
+    assert b["frequency"] == a["frequency"]
+
+
+@pytest.mark.parametrize(
+    ("uncertainty", "field"),
+    [
+        ({"wheel.colour": {"kind": "uniform", "low": 0, "high": 1}}, "uncertainty.wheel.colour"),
+        (
+            {"creep.static_friction": {"kind": "uniform", "low": 3, "high": 4}},
+            "uncertainty.creep.static_friction",
+        ),
+        (
+            {"operation.curve_radius": {"kind": "uniform", "low": 100, "high": 200}},
+            "uncertainty.operation.curve_radius",
+        ),
+        (
+            {"creep.static_friction": {"kind": "uniform", "low": 0.6, "high": 0.3}},
+            "uncertainty.creep.static_friction.uniform",
+        ),
+    ],
+    ids=["unknown", "outside-range", "no-geometry", "unordered"],
+)
+async def test_bad_uncertainty_names_the_field(
+    client: httpx.AsyncClient, uncertainty: dict[str, Any], field: str
+) -> None:
+    r = await risk(client, {"preset": TABLE1, "uncertainty": uncertainty, "samples": 64})
+    assert r.status_code == 422, r.text
+    assert r.headers["content-type"] == "application/problem+json"
+    assert any(e["field"].startswith(field) for e in r.json()["errors"]), r.json()
+
+
+async def test_curve_geometry_can_be_uncertain(client: httpx.AsyncClient) -> None:
+    # The radius sampled and the angle estimated from it: the same as the angle sampled
+    # over the interval it maps to (θ = b/2R is monotonic; uniform R is not uniform θ, so
+    # the oracle is the root find in R).
+    b = 2.5
+    onset = optimize.brentq(lambda r: _growth(b / (2 * r)), 62.5, 625, xtol=1e-9)
+    body = {
+        "preset": TABLE1,
+        "operation": {"curve_radius": 300.0, "wheelbase": b},
+        "uncertainty": {"operation.curve_radius": {"kind": "uniform", "low": 62.5, "high": 625}},
+        "samples": 16384,
+    }
+    answer = (await risk(client, body)).json()
+    assert answer["probability"] == pytest.approx((onset - 62.5) / (625 - 62.5), abs=1e-3)
