@@ -21,7 +21,7 @@ References
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -232,17 +232,15 @@ def design(
     distributions: Sequence[Distribution], samples: int, seed: int, method: Method
 ) -> RiskDesign:
     """The input values of ``samples`` draws of each distribution (designs A and B)."""
-    ua, ub = unit_design(samples, len(distributions), seed, method)
+    return design_of(distributions, *unit_design(samples, len(distributions), seed, method))
+
+
+def design_of(distributions: Sequence[Distribution], ua: Array, ub: Array) -> RiskDesign:
+    """The input values of unit designs A and B (shared by the cases of a batch: common
+    samples, which make their risks comparable)."""
     a = np.column_stack([d.quantile(ua[:, k]) for k, d in enumerate(distributions)])
     b = np.column_stack([d.quantile(ub[:, k]) for k, d in enumerate(distributions)])
     return RiskDesign(a, b)
-
-
-def evaluate(rows: Array, model: Callable[[Array], Evaluations], chunk: int = CHUNK) -> Evaluations:
-    """The model over every row of inputs, ``chunk`` rows a call."""
-    return Evaluations.concatenate(
-        [model(rows[k : k + chunk]) for k in range(0, max(rows.shape[0], 1), chunk)]
-    )
 
 
 @dataclass(frozen=True)
@@ -325,26 +323,51 @@ class Input:
     relative: bool = False
 
 
-def case_model(
-    base: Mapping[str, Array],
-    inputs: Sequence[Input],
-    curving: tuple[float, float] | None = None,
-    workers: int | None = None,
-) -> Callable[[Array], Evaluations]:
-    """The model of one case whose ``inputs`` vary: rows of input values to evaluations.
+@dataclass(frozen=True)
+class UncertainCase:
+    """A case whose ``inputs`` vary.
 
     ``base`` holds every field of the case as an array over its wheel modes (one entry for
     a wheel of one mode; NaN where a defaulted field is absent, so that an absent mode angle
-    follows a sampled contact angle). A sample squeals where any wheel mode does, with the
-    level and frequency of the dominant one (:func:`domain.wheel_modes.dominant_modes`: the
-    largest growth rate). ``curving`` is the case's (curve radius, wheelbase) where its
+    follows a sampled contact angle); ``curving`` is its (curve radius, wheelbase) where its
     angle of attack is estimated from them.
     """
-    from domain.batch import CaseBatch
-    from domain.curving import kinematic_angle_of_attack
-    from domain.prediction import ScopeWarning, predict
 
-    out_of_scope = int(
+    base: Mapping[str, Array]
+    inputs: Sequence[Input]
+    curving: tuple[float, float] | None = None
+
+    @property
+    def modes(self) -> int:
+        return int(next(iter(self.base.values())).shape[0])
+
+    def fields(self, x: Array) -> dict[str, Array]:
+        """The case's fields for each row of input values ``x``, flat over samples × modes
+        (the compiled loops' one-dimensional signature)."""
+        from domain.curving import kinematic_angle_of_attack
+
+        values: dict[str, Any] = {name: np.asarray(v)[None, :] for name, v in self.base.items()}
+        radius: Any = None if self.curving is None else self.curving[0]
+        wheelbase: Any = None if self.curving is None else self.curving[1]
+        for k, given in enumerate(self.inputs):
+            column = x[:, k][:, None]
+            if given.field == "curve_radius":
+                radius = radius * column if given.relative else column
+            elif given.field == "wheelbase":
+                wheelbase = wheelbase * column if given.relative else column
+            else:
+                own = values[given.field]
+                values[given.field] = own * column if given.relative else column
+        if any(i.field in CURVING_INPUTS for i in self.inputs):
+            values["angle_of_attack"] = kinematic_angle_of_attack(wheelbase, radius)
+        shape = (x.shape[0], self.modes)
+        return {k: np.broadcast_to(v, shape).ravel() for k, v in values.items()}
+
+
+def _out_of_scope() -> int:
+    from domain.prediction import ScopeWarning
+
+    return int(
         ScopeWarning.REVERSE_SLIDING
         | ScopeWarning.HIGH_SPL
         | ScopeWarning.NON_PROPORTIONAL_DAMPING
@@ -354,39 +377,71 @@ def case_model(
         | ScopeWarning.CLOSED_FORM_DISAGREES
     )
 
-    def model(x: Array) -> Evaluations:
-        values: dict[str, Any] = {name: np.asarray(v)[None, :] for name, v in base.items()}
-        radius: Any = None if curving is None else curving[0]
-        wheelbase: Any = None if curving is None else curving[1]
-        for k, given in enumerate(inputs):
-            column = x[:, k][:, None]
-            if given.field == "curve_radius":
-                radius = radius * column if given.relative else column
-            elif given.field == "wheelbase":
-                wheelbase = wheelbase * column if given.relative else column
-            else:
-                own = values[given.field]
-                values[given.field] = own * column if given.relative else column
-        if any(i.field in CURVING_INPUTS for i in inputs):
-            values["angle_of_attack"] = kinematic_angle_of_attack(wheelbase, radius)
-        # One flat batch of samples × modes: the compiled loops' one-dimensional signature.
-        n, modes = x.shape[0], next(iter(base.values())).shape[0]
-        flat = {k: np.broadcast_to(v, (n, modes)).ravel() for k, v in values.items()}
-        p = predict(CaseBatch.from_arrays(**flat), workers=workers)
-        counts = np.full(n, modes)
-        rows = dominant_modes(p.growth_rate, counts)
 
-        def pick(a: Any) -> Any:
-            return np.asarray(a)[rows]
+def evaluate_cases(
+    cases: Sequence[UncertainCase],
+    rows: Callable[[int], Array],
+    sizes: Sequence[int],
+    chunk: int = CHUNK,
+    workers: int | None = None,
+) -> Iterator[tuple[int, Evaluations]]:
+    """Every case over its rows of input values (``rows(c)``, ``sizes[c]`` of them, made when
+    needed), as one batch of cases × samples × wheel modes cut into calls of about ``chunk``
+    evaluations; each case's evaluations as soon as they are complete, in order. A sample
+    squeals where any of its case's wheel modes does, with the level and frequency of the
+    dominant one (:func:`domain.wheel_modes.dominant_modes`: the largest growth rate).
+    Memory holds one chunk and one case's rows and evaluations at a time."""
+    from domain.batch import CaseBatch
+    from domain.prediction import predict
 
-        return Evaluations(
-            squeal=pick(p.squeal),
-            spl=pick(p.spl),
-            frequency=pick(p.frequency),
-            regime=pick(p.regime),
-            amplitude_status=pick(p.amplitude_status),
-            warned=pick((p.warnings.astype(np.int64) & out_of_scope) != 0),
-            computed=np.asarray(p.computed().reshape(n, modes).all(axis=1)),
+    scope = _out_of_scope()
+    # The work in pieces of at most ``chunk`` samples × modes, each within one case.
+    pieces: list[tuple[int, int, int]] = []  # (case, first row, rows)
+    for c, (case, size) in enumerate(zip(cases, sizes, strict=True)):
+        step = max(1, chunk // case.modes)
+        pieces += [(c, k, min(step, size - k)) for k in range(0, size, step)]
+    done: list[Evaluations] = []  # the current case's
+    current: tuple[int, Array] | None = None  # the case whose rows are made
+    at = 0
+    while at < len(pieces):
+        group: list[tuple[int, int, int]] = []
+        size = 0
+        while at < len(pieces) and (
+            not group or size + pieces[at][2] * cases[pieces[at][0]].modes <= chunk
+        ):
+            group.append(pieces[at])
+            size += pieces[at][2] * cases[pieces[at][0]].modes
+            at += 1
+        parts = []
+        for c, k, n in group:
+            if current is None or current[0] != c:
+                current = (c, rows(c))
+            parts.append(cases[c].fields(current[1][k : k + n]))
+        names = parts[0].keys()
+        p = predict(
+            CaseBatch.from_arrays(**{f: np.concatenate([q[f] for q in parts]) for f in names}),
+            workers=workers,
         )
-
-    return model
+        counts = np.concatenate([np.full(n, cases[c].modes) for c, _, n in group])
+        dominant = dominant_modes(p.growth_rate, counts)
+        starts = np.concatenate(([0], np.cumsum(counts)))[:-1]
+        every = np.minimum.reduceat(p.computed(), starts).astype(bool)
+        warned = (p.warnings.astype(np.int64) & scope) != 0
+        first = 0
+        for c, k, n in group:
+            picked = dominant[first : first + n]
+            done.append(
+                Evaluations(
+                    squeal=p.squeal[picked],
+                    spl=p.spl[picked],
+                    frequency=p.frequency[picked],
+                    regime=p.regime[picked],
+                    amplitude_status=p.amplitude_status[picked],
+                    warned=warned[picked],
+                    computed=every[first : first + n],
+                )
+            )
+            first += n
+            if k + n == sizes[c]:  # the case's last piece
+                yield c, Evaluations.concatenate(done)
+                done = []

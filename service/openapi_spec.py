@@ -13,7 +13,14 @@ from pydantic.json_schema import models_json_schema
 from domain.parameters import PRESET_DESCRIPTIONS, PRESETS
 from service.auth import OPEN_PATHS
 from service.problems import PROBLEM_JSON, status_title
-from service.schemas import BatchRequest, Case, Problem, RiskRequest, SimulationRequest
+from service.schemas import (
+    BatchRequest,
+    Case,
+    Problem,
+    RiskBatchRequest,
+    RiskRequest,
+    SimulationRequest,
+)
 
 
 def _examples(model: type[BaseModel]) -> dict[str, Any]:
@@ -38,11 +45,22 @@ def _examples(model: type[BaseModel]) -> dict[str, Any]:
             n: {**e, "value": {**e["value"], "simulation": {"duration": 1.0}}}
             for n, e in one.items()
         }
-    if model is RiskRequest:
-        uncertain = {
-            "creep.static_friction": {"kind": "uniform", "low": 0.3, "high": 0.6},
-            "operation.angle_of_attack": {"kind": "normal", "mean": 0.012, "sd": 0.004},
+    uncertain = {
+        "creep.static_friction": {"kind": "uniform", "low": 0.3, "high": 0.6},
+        "operation.angle_of_attack": {"kind": "normal", "mean": 0.012, "sd": 0.004},
+    }
+    if model is RiskBatchRequest:
+        return {
+            "presets": {
+                "summary": "One case of each preset under the same uncertainty",
+                "value": {
+                    "cases": [{"id": n, "preset": n} for n in PRESETS],
+                    "uncertainty": uncertain,
+                    "samples": 4096,
+                },
+            }
         }
+    if model is RiskRequest:
         return {
             n: {**e, "value": {**e["value"], "uncertainty": uncertain, "samples": 4096}}
             for n, e in one.items()
@@ -127,6 +145,7 @@ def install(app: FastAPI) -> None:
                 (BatchRequest, "validation"),
                 (SimulationRequest, "validation"),
                 (RiskRequest, "validation"),
+                (RiskBatchRequest, "validation"),
                 (Problem, "validation"),
             ],
             ref_template="#/components/schemas/{model}",

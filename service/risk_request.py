@@ -3,16 +3,35 @@ analysis (:mod:`domain.risk`) and back, every field named by its dotted path."""
 
 from __future__ import annotations
 
+import csv
+import io
 import math
 from typing import Any
 
 import numpy as np
 from pydantic import ValidationError
 
-from domain.risk import CURVING_INPUTS, Distribution, Input, case_model, design, evaluate, summarise
+from domain.risk import (
+    CURVING_INPUTS,
+    Distribution,
+    Input,
+    UncertainCase,
+    design,
+    design_of,
+    evaluate_cases,
+    summarise,
+    unit_design,
+)
 from service import case_input
 from service.body_validation import readable
-from service.case_input import CURVING, DOMAIN_LEAVES, FIELD_OF, LABEL_LEAVES, batch_fields
+from service.case_input import (
+    CURVING,
+    DOMAIN_LEAVES,
+    FIELD_OF,
+    LABEL_LEAVES,
+    batch_fields,
+    check_count,
+)
 from service.problems import ProblemError, from_validation_errors
 from service.schemas import (
     AMPLITUDE_STATUS_LABELS,
@@ -21,6 +40,7 @@ from service.schemas import (
     QUANTITIES,
     REGIME_LABELS,
     Case,
+    RiskBatchRequest,
     RiskRequest,
     RiskSettings,
 )
@@ -104,39 +124,65 @@ def _index(ix: Any, k: int) -> dict[str, Any]:
     }
 
 
-def risk(body: bytes) -> dict[str, Any]:
-    """The answer of a POST /risk body (the Risk schema)."""
+def _validated(model: Any, body: bytes) -> Any:
     try:
-        request = RiskRequest.model_validate_json(readable(body))
+        return model.model_validate_json(readable(body))
     except ValidationError as exc:
         raise from_validation_errors(exc.errors()) from None
-    case = Case.model_validate(request.model_dump(exclude=set(RiskSettings.model_fields)))
-    merged = case_input.merged_cases([case], "")
+
+
+def _uncertain_case(
+    case: Case, settings: RiskSettings, number: int | None
+) -> tuple[UncertainCase, list[str]]:
+    """A case of the request with its preset merged and its uncertain fields as the domain's
+    inputs; problems name it ``cases.<number>`` where it is one of a batch."""
+    prefix = "" if number is None else "cases."
+    try:
+        merged = case_input.merge_presets(
+            [case.preset],
+            case_input.read_columns([case]),
+            prefix,
+            None if number is None else [number],
+        )
+    except ProblemError as exc:
+        if exc.status == 404 and number is not None:  # the request's 404, naming the case
+            raise ProblemError(404, f"cases.{number}.preset: {exc.detail}") from None
+        raise
     base = batch_fields(merged)
     curving = None
     if merged.curving is not None:
         curving = (merged.curving[CURVING[0]][0], merged.curving[CURVING[1]][0])
-    paths = list(request.uncertainty)
-    if "operation.angle_of_attack" in paths and any(p in CURVING for p in paths):
-        raise _problem(
-            "operation.angle_of_attack",
-            "give the angle of attack or the curve geometry uncertain, not both",
-        )
-    inputs = [_input(p, request.uncertainty[p], base, curving) for p in paths]
-    samples, sensitivity = request.samples, request.sensitivity
-    evaluations = samples * (len(inputs) + 2 if sensitivity else 1)
+    paths = list(settings.uncertainty)
+    try:
+        if "operation.angle_of_attack" in paths and any(p in CURVING for p in paths):
+            raise _problem(
+                "operation.angle_of_attack",
+                "give the angle of attack or the curve geometry uncertain, not both",
+            )
+        inputs = [_input(p, settings.uncertainty[p], base, curving) for p in paths]
+    except ProblemError as exc:
+        if number is None:
+            raise
+        raise ProblemError(
+            422,
+            f"cases.{number}: {exc.detail}",
+            [{**e, "field": f"cases.{number}.{e['field']}"} for e in exc.errors or []],
+        ) from None
+    return UncertainCase(base, inputs, curving), paths
+
+
+def _check_evaluations(evaluations: int, what: str) -> None:
     if evaluations > MAX_EVALUATIONS:
         raise ProblemError(
             422,
-            f"samples: {samples:,} samples of {len(inputs)} fields make {evaluations:,} model "
-            f"evaluations with sensitivity; at most {MAX_EVALUATIONS:,}.",
+            f"samples: {what} make {evaluations:,} model evaluations; at most {MAX_EVALUATIONS:,}.",
             [{"field": "samples", "message": "too many evaluations", "type": "value_error"}],
         )
-    found = design([i.distribution for i in inputs], samples, request.seed, request.method)
-    result = summarise(
-        evaluate(found.rows(sensitivity), case_model(base, inputs, curving)), samples, sensitivity
-    )
-    answer: dict[str, Any] = {
+
+
+def _answer(result: Any, paths: list[str], case_id: str | None) -> dict[str, Any]:
+    answer: dict[str, Any] = {} if case_id is None else {"id": case_id}
+    answer |= {
         "samples": result.samples,
         "probability": _nullable(result.probability),
         "probability_interval": list(result.probability_interval),
@@ -155,3 +201,82 @@ def risk(body: bytes) -> dict[str, Any]:
             for k, p in enumerate(paths)
         }
     return answer
+
+
+def risk(body: bytes) -> dict[str, Any]:
+    """The answer of a POST /risk body (the Risk schema)."""
+    request = _validated(RiskRequest, body)
+    case = Case.model_validate(
+        request.model_dump(exclude={*RiskSettings.model_fields, "sensitivity"})
+    )
+    uncertain, paths = _uncertain_case(case, request, None)
+    samples, sensitivity = request.samples, request.sensitivity
+    d = len(uncertain.inputs)
+    _check_evaluations(
+        samples * (d + 2 if sensitivity else 1), f"{samples:,} samples of {d} fields"
+    )
+    found = design(
+        [i.distribution for i in uncertain.inputs], samples, request.seed, request.method
+    )
+    rows = found.rows(sensitivity)
+    _, evaluated = next(evaluate_cases([uncertain], lambda _: rows, [rows.shape[0]]))
+    return _answer(summarise(evaluated, samples, sensitivity), paths, case.id)
+
+
+def risk_batch(body: bytes, sensitivity: bool, limit: int) -> list[dict[str, Any]]:
+    """The answers of a POST /risk/batch body, one per case: every case on the same unit
+    samples (common random numbers, so that their risks compare), one batch of cases ×
+    samples × wheel modes in chunks, each case summarised as soon as it is evaluated."""
+    request = _validated(RiskBatchRequest, body)
+    check_count(len(request.cases), limit)
+    prepared = [_uncertain_case(c, request, k) for k, c in enumerate(request.cases)]
+    samples, d = request.samples, len(request.uncertainty)
+    per_case = samples * (d + 2 if sensitivity else 1)
+    _check_evaluations(
+        per_case * len(prepared), f"{len(prepared):,} cases × {samples:,} samples of {d} fields"
+    )
+    ua, ub = unit_design(samples, d, request.seed, request.method)
+    cases = [u for u, _ in prepared]
+
+    def rows(c: int) -> Any:
+        return design_of([i.distribution for i in cases[c].inputs], ua, ub).rows(sensitivity)
+
+    answers: list[dict[str, Any]] = []
+    for c, evaluated in evaluate_cases(cases, rows, [per_case] * len(cases)):
+        result = summarise(evaluated, samples, sensitivity)
+        answers.append(_answer(result, prepared[c][1], request.cases[c].id))
+    return answers
+
+
+def flat_rows(answers: list[dict[str, Any]]) -> bytes:
+    """The answers as CSV: one row per case, nested fields dotted (``spl.p50``,
+    ``probability_interval.0``, ``sensitivity.contact.angle.squeal.total``), absent ones
+    empty."""
+    rows = [_flat(a) for a in answers]
+    columns: dict[str, None] = {}
+    for row in rows:
+        columns.update(dict.fromkeys(row))
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(columns)
+    for row in rows:
+        writer.writerow(["" if row.get(c) is None else _cell(row[c]) for c in columns])
+    return out.getvalue().encode()
+
+
+def _cell(value: Any) -> str:
+    return ("true" if value else "false") if isinstance(value, bool) else str(value)
+
+
+def _flat(value: Any, prefix: str = "") -> dict[str, Any]:
+    if isinstance(value, dict):
+        out: dict[str, Any] = {}
+        for k, v in value.items():
+            out |= _flat(v, f"{prefix}{k}.")
+        return out
+    if isinstance(value, list):
+        out = {}
+        for k, v in enumerate(value):
+            out |= _flat(v, f"{prefix}{k}.")
+        return out
+    return {prefix[:-1]: value}

@@ -575,16 +575,25 @@ class RiskSettings(_Input):
         default="sobol",
         description="sobol: scrambled Sobol points (scipy.stats.qmc); random: pseudo-random.",
     )
-    sensitivity: bool = Field(
-        default=True,
-        description="Sobol indices of each field (samples × (fields + 2) evaluations).",
-    )
 
 
 class RiskRequest(Case, RiskSettings):
     """A case and the uncertainty of its fields."""
 
     model_config = ConfigDict(json_schema_extra=_CASE_FORMS)
+
+    sensitivity: bool = Field(
+        default=True,
+        description="Sobol indices of each field (samples × (fields + 2) evaluations).",
+    )
+
+
+class RiskBatchRequest(RiskSettings):
+    """Cases sharing one uncertainty specification (a relative one fits each case)."""
+
+    cases: list[Case] = Field(
+        min_length=1, description="The cases, at least one and at most the service's batch limit."
+    )
 
 
 # ---------------------------------------------------------------- responses
@@ -849,6 +858,9 @@ class FieldSensitivity(_Output):
 
 
 class Risk(_Output):
+    id: str | None = Field(
+        default=None, description="The case's id, where the case gives one (absent otherwise)."
+    )
     samples: int = Field(description="Samples drawn.")
     probability: float | None = Field(
         description="Fraction of the samples that squeal (of those the model has an answer "
@@ -879,6 +891,10 @@ class Risk(_Output):
     sensitivity: dict[str, FieldSensitivity] | None = Field(
         default=None, description="Sobol indices by uncertain field (with risk.sensitivity)."
     )
+
+
+class RiskBatchResponse(_Output):
+    results: list[Risk] = Field(description="One per case, in order.")
 
 
 class Readiness(_Output):

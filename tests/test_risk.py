@@ -177,3 +177,50 @@ async def test_curve_geometry_can_be_uncertain(client: httpx.AsyncClient) -> Non
     }
     answer = (await risk(client, body)).json()
     assert answer["probability"] == pytest.approx((onset - 62.5) / (625 - 62.5), abs=1e-3)
+
+
+async def test_a_batch_answers_each_case_as_risk_does(client: httpx.AsyncClient) -> None:
+    uncertainty = {
+        "creep.static_friction": {"kind": "uniform", "low": 0.3, "high": 0.6},
+        "operation.curve_radius": {"kind": "normal", "mean": 1, "sd": 0.2, "relative": True},
+    }
+    cases = [
+        {"id": f"curve-{r}", "preset": TABLE1, "operation": {"curve_radius": r, "wheelbase": 2.5}}
+        for r in (90.0, 150.0, 400.0)
+    ]
+    settings = {"uncertainty": uncertainty, "samples": 2048, "seed": 3}
+    r = await client.post(
+        "/risk/batch?sensitivity=true",
+        content=json.dumps({"cases": cases, **settings}),
+        headers={"content-type": "application/json"},
+    )
+    assert r.status_code == 200, r.text
+    results = r.json()["results"]
+    assert [x["id"] for x in results] == [c["id"] for c in cases]
+    for case, result in zip(cases, results, strict=True):
+        alone = (await risk(client, {**case, **settings})).json()
+        assert result == alone  # the same unit samples: the same answer
+    assert results[0]["probability"] > results[2]["probability"]  # tighter curve, more risk
+    csv_answer = await client.post(
+        "/risk/batch",
+        content=json.dumps({"cases": cases, **settings}),
+        headers={"content-type": "application/json", "accept": "text/csv"},
+    )
+    lines = csv_answer.text.splitlines()
+    assert lines[0].startswith("id,samples,probability,probability_interval.0")
+    assert [line.split(",")[0] for line in lines[1:]] == [c["id"] for c in cases]
+    assert "sensitivity" not in lines[0]  # not asked for
+    assert float(lines[1].split(",")[2]) == results[0]["probability"]
+
+
+async def test_a_bad_case_of_a_batch_is_named(client: httpx.AsyncClient) -> None:
+    body = {
+        "cases": [{"preset": TABLE1}, {"preset": TABLE1}],
+        "uncertainty": {"operation.curve_radius": {"kind": "uniform", "low": 100, "high": 200}},
+        "samples": 64,
+    }
+    r = await client.post(
+        "/risk/batch", content=json.dumps(body), headers={"content-type": "application/json"}
+    )
+    assert r.status_code == 422
+    assert r.json()["errors"][0]["field"] == "cases.0.uncertainty.operation.curve_radius"

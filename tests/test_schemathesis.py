@@ -37,7 +37,13 @@ JUSTIFIED = (
                 r"diverges without oscillating|negative_friction|negative friction coefficient"
             ),
         )
-        for operation in ("POST /predict", "POST /predict/batch", "POST /stability")
+        for operation in (
+            "POST /predict",
+            "POST /predict/batch",
+            "POST /stability",
+            "POST /simulate",
+            "Stateful tests",  # the same bodies, reached through links
+        )
     ),
     # Curve geometry whose estimated angle of attack, wheelbase / (2 · curve_radius), is
     # beyond the angle's bound (a ratio of two fields).
@@ -60,7 +66,10 @@ JUSTIFIED = (
     # A risk analysis's uncertain fields are named by keys the schema cannot list (case
     # fields, those the case gives a value of where relative), and their distributions must
     # put weight inside the field's range: relations of the keys and the case.
-    ("POST /risk", "ST202", re.compile(r"uncertainty\.|too many evaluations")),
+    *(
+        (operation, "ST202", re.compile(r"uncertainty\.|too many evaluations"))
+        for operation in ("POST /risk", "POST /risk/batch")
+    ),
     # DELETE /simulate/{id} cancels a job; the job stays, cancelled, until it expires.
     ("Stateful tests", "ST301", re.compile(r"DELETE /simulate/")),
 )
@@ -113,4 +122,4 @@ def test_schemathesis_finds_nothing_unjustified(tmp_path: Path) -> None:
         )
     ]
     assert not unjustified, report[-6000:]
-    assert re.search(r"Tested: (\d+)", report) and "Selected: 14/14" in report
+    assert re.search(r"Tested: (\d+)", report) and "Selected: 15/15" in report
