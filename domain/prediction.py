@@ -91,6 +91,18 @@ class ScopeWarning(IntFlag):
     SIMULATION_REFUSED = 8192  #: the engine cannot run this case
 
 
+#: The warnings that put a case outside the analytical model's scope (docs/MODEL.md §5), as
+#: opposed to those of legal but unusual inputs and of the simulated level.
+OUT_OF_SCOPE = (
+    ScopeWarning.REVERSE_SLIDING
+    | ScopeWarning.HIGH_SPL
+    | ScopeWarning.NON_PROPORTIONAL_DAMPING
+    | ScopeWarning.SLIP_REGION
+    | ScopeWarning.UNBOUNDED
+    | ScopeWarning.STIFFNESS_COUPLING
+    | ScopeWarning.CLOSED_FORM_DISAGREES
+)
+
 SCOPE_WARNING_TEXT: dict[ScopeWarning, str] = {
     ScopeWarning.REVERSE_SLIDING: "the creep oscillation reaches reverse full sliding: the "
     "amplitude exceeds the bilinear creep model's range (Meehan 2020, §3.2)",

@@ -31,7 +31,7 @@ from scipy import stats
 from scipy.stats import qmc
 
 from domain.arrays import Array
-from domain.wheel_modes import dominant_modes
+from domain.wheel_modes import dominant_modes, mode_starts
 
 Kind = Literal["uniform", "normal", "lognormal", "triangular"]
 Method = Literal["sobol", "random"]
@@ -137,12 +137,15 @@ def sobol_indices(f_a: Array, f_b: Array, f_ab: Array) -> SobolIndices:
     (array([0.2, 0.8]), array([0.2, 0.8]))
     """
     both = np.concatenate([f_a, f_b])
-    v = float(np.nanvar(both))
+    both = both[np.isfinite(both)]
     inputs = f_ab.shape[0]
     first = np.full(inputs, np.nan)
     total = np.full(inputs, np.nan)
     first_iv = np.full((inputs, 2), np.nan)
     total_iv = np.full((inputs, 2), np.nan)
+    if both.size < 2:  # no output to vary (no level at all): no index
+        return SobolIndices(first, total, first_iv, total_iv)
+    v = float(np.var(both))
     if not v > 0:
         # A constant output: no input moves it.
         zero = np.zeros(inputs)
@@ -219,13 +222,33 @@ class RiskDesign:
     def samples(self) -> int:
         return int(self.a.shape[0])
 
+    def evaluated(self, sensitivity: bool) -> int:
+        """Rows evaluated: A alone, or A, B and each A_B^(i)."""
+        return self.samples * (self.a.shape[1] + 2 if sensitivity else 1)
+
+    def between(self, start: int, stop: int) -> Array:
+        """Rows ``start`` to ``stop`` of the evaluated rows (A, then B, then each A_B^(i):
+        A with input i's column from B), made only when asked for."""
+        n = self.samples
+        parts = []
+        at = start
+        while at < stop:
+            block, first = divmod(at, n)
+            last = min(n, first + stop - at)
+            if block == 0:
+                parts.append(self.a[first:last])
+            elif block == 1:
+                parts.append(self.b[first:last])
+            else:
+                part = self.a[first:last].copy()
+                part[:, block - 2] = self.b[first:last, block - 2]
+                parts.append(part)
+            at += last - first
+        return np.concatenate(parts) if len(parts) != 1 else parts[0]
+
     def rows(self, sensitivity: bool) -> Array:
-        """Every evaluated row of inputs: A alone, or A, B and each A_B^(i)."""
-        if not sensitivity:
-            return self.a
-        d = self.a.shape[1]
-        ab = [np.where(np.arange(d) == i, self.b, self.a) for i in range(d)]
-        return np.concatenate([self.a, self.b, *ab])
+        """Every evaluated row of inputs (:meth:`between` all of them)."""
+        return self.between(0, self.evaluated(sensitivity))
 
 
 def design(
@@ -364,44 +387,31 @@ class UncertainCase:
         return {k: np.broadcast_to(v, shape).ravel() for k, v in values.items()}
 
 
-def _out_of_scope() -> int:
-    from domain.prediction import ScopeWarning
-
-    return int(
-        ScopeWarning.REVERSE_SLIDING
-        | ScopeWarning.HIGH_SPL
-        | ScopeWarning.NON_PROPORTIONAL_DAMPING
-        | ScopeWarning.SLIP_REGION
-        | ScopeWarning.UNBOUNDED
-        | ScopeWarning.STIFFNESS_COUPLING
-        | ScopeWarning.CLOSED_FORM_DISAGREES
-    )
-
-
 def evaluate_cases(
     cases: Sequence[UncertainCase],
-    rows: Callable[[int], Array],
+    rows: Callable[[int, int, int], Array],
     sizes: Sequence[int],
     chunk: int = CHUNK,
     workers: int | None = None,
 ) -> Iterator[tuple[int, Evaluations]]:
-    """Every case over its rows of input values (``rows(c)``, ``sizes[c]`` of them, made when
-    needed), as one batch of cases × samples × wheel modes cut into calls of about ``chunk``
-    evaluations; each case's evaluations as soon as they are complete, in order. A sample
-    squeals where any of its case's wheel modes does, with the level and frequency of the
-    dominant one (:func:`domain.wheel_modes.dominant_modes`: the largest growth rate).
-    Memory holds one chunk and one case's rows and evaluations at a time."""
+    """Every case over its rows of input values (``rows(c, start, count)``: rows ``start``
+    on of case c, made when needed; ``sizes[c]`` of them), as one batch of cases × samples ×
+    wheel modes cut into calls of about ``chunk`` evaluations; each case's evaluations as
+    soon as they are complete, in order. A sample squeals where any of its case's wheel
+    modes does, with the level and frequency of the dominant one
+    (:func:`domain.wheel_modes.dominant_modes`: the largest growth rate); it has no answer
+    where a mode has none (as /predict refuses such a case). Memory holds one chunk's rows
+    and one case's evaluations at a time."""
     from domain.batch import CaseBatch
-    from domain.prediction import predict
+    from domain.prediction import OUT_OF_SCOPE, predict
 
-    scope = _out_of_scope()
+    scope = int(OUT_OF_SCOPE)
     # The work in pieces of at most ``chunk`` samples × modes, each within one case.
     pieces: list[tuple[int, int, int]] = []  # (case, first row, rows)
     for c, (case, size) in enumerate(zip(cases, sizes, strict=True)):
         step = max(1, chunk // case.modes)
         pieces += [(c, k, min(step, size - k)) for k in range(0, size, step)]
     done: list[Evaluations] = []  # the current case's
-    current: tuple[int, Array] | None = None  # the case whose rows are made
     at = 0
     while at < len(pieces):
         group: list[tuple[int, int, int]] = []
@@ -412,11 +422,7 @@ def evaluate_cases(
             group.append(pieces[at])
             size += pieces[at][2] * cases[pieces[at][0]].modes
             at += 1
-        parts = []
-        for c, k, n in group:
-            if current is None or current[0] != c:
-                current = (c, rows(c))
-            parts.append(cases[c].fields(current[1][k : k + n]))
+        parts = [cases[c].fields(rows(c, k, n)) for c, k, n in group]
         names = parts[0].keys()
         p = predict(
             CaseBatch.from_arrays(**{f: np.concatenate([q[f] for q in parts]) for f in names}),
@@ -424,8 +430,7 @@ def evaluate_cases(
         )
         counts = np.concatenate([np.full(n, cases[c].modes) for c, _, n in group])
         dominant = dominant_modes(p.growth_rate, counts)
-        starts = np.concatenate(([0], np.cumsum(counts)))[:-1]
-        every = np.minimum.reduceat(p.computed(), starts).astype(bool)
+        every = np.minimum.reduceat(p.computed(), mode_starts(counts)).astype(bool)
         warned = (p.warnings.astype(np.int64) & scope) != 0
         first = 0
         for c, k, n in group:

@@ -15,6 +15,7 @@ from domain.risk import (
     CURVING_INPUTS,
     Distribution,
     Input,
+    RiskDesign,
     UncertainCase,
     design,
     design_of,
@@ -39,6 +40,7 @@ from service.schemas import (
     MAX_EVALUATIONS,
     QUANTITIES,
     REGIME_LABELS,
+    SINGLE_MODE_FIELDS,
     Case,
     RiskBatchRequest,
     RiskRequest,
@@ -76,14 +78,31 @@ def _parameters(spread: Any) -> tuple[str, tuple[float, ...]]:
     return kind, (spread.low, spread.mode, spread.high)
 
 
+#: The fields each wheel mode has its own value of (its single-mode fields, its rail).
+_PER_MODE = tuple(f"wheel.{k}" for k in SINGLE_MODE_FIELDS) + tuple(
+    p for p in DOMAIN_LEAVES if p.startswith("rail.")
+)
+
+
 def _input(
-    path: str, spread: Any, base: dict[str, Any], curving: tuple[float, float] | None
+    path: str,
+    spread: Any,
+    base: dict[str, Any],
+    curving: tuple[float, float] | None,
+    several: bool = False,
 ) -> Input:
     """One uncertain field as the domain's input: its distribution truncated to the field's
     range (for a relative one, the range of the factor that keeps every wheel mode's value
     in range)."""
     if path not in UNCERTAIN:
-        raise _problem(path, "not a number of the case (fields are dotted, as wheel.damping)")
+        shown = path if len(path) <= 64 else path[:64] + "…"
+        raise _problem(shown, "not a number of the case (fields are dotted, as wheel.damping)")
+    if several and path in _PER_MODE and not spread.relative:
+        raise _problem(
+            path,
+            "each wheel mode has its own value of this field: give the spread as relative "
+            "(factors of each mode's value)",
+        )
     if path in CURVING and curving is None:
         raise _problem(path, "the case gives an angle of attack, not the curve geometry")
     name = path.rsplit(".", 1)[1] if path in CURVING else FIELD_OF[path]
@@ -159,23 +178,25 @@ def _uncertain_case(
                 "operation.angle_of_attack",
                 "give the angle of attack or the curve geometry uncertain, not both",
             )
-        inputs = [_input(p, settings.uncertainty[p], base, curving) for p in paths]
+        several = merged.wheels is not None and merged.wheels.given[0]
+        inputs = [_input(p, settings.uncertainty[p], base, curving, several) for p in paths]
     except ProblemError as exc:
         if number is None:
             raise
-        raise ProblemError(
-            422,
-            f"cases.{number}: {exc.detail}",
-            [{**e, "field": f"cases.{number}.{e['field']}"} for e in exc.errors or []],
-        ) from None
+        # The uncertainty is the request's (it names the field); the case the message.
+        raise ProblemError(422, f"cases.{number}: {exc.detail}", exc.errors) from None
     return UncertainCase(base, inputs, curving), paths
 
 
-def _check_evaluations(evaluations: int, what: str) -> None:
-    if evaluations > MAX_EVALUATIONS:
+def _check_evaluations(evaluations: int, values: int, what: str) -> None:
+    """422 for a request of more than MAX_EVALUATIONS model evaluations (samples × wheel
+    modes × the designs evaluated) or sampled values (samples × fields: the designs'
+    memory)."""
+    if evaluations > MAX_EVALUATIONS or values > MAX_EVALUATIONS:
         raise ProblemError(
             422,
-            f"samples: {what} make {evaluations:,} model evaluations; at most {MAX_EVALUATIONS:,}.",
+            f"samples: {what} make {evaluations:,} model evaluations (× wheel modes) and "
+            f"{values:,} sampled values; at most {MAX_EVALUATIONS:,} of each.",
             [{"field": "samples", "message": "too many evaluations", "type": "value_error"}],
         )
 
@@ -212,14 +233,16 @@ def risk(body: bytes) -> dict[str, Any]:
     uncertain, paths = _uncertain_case(case, request, None)
     samples, sensitivity = request.samples, request.sensitivity
     d = len(uncertain.inputs)
+    per_case = samples * (d + 2 if sensitivity else 1)
     _check_evaluations(
-        samples * (d + 2 if sensitivity else 1), f"{samples:,} samples of {d} fields"
+        per_case * uncertain.modes, samples * d, f"{samples:,} samples of {d} fields"
     )
     found = design(
         [i.distribution for i in uncertain.inputs], samples, request.seed, request.method
     )
-    rows = found.rows(sensitivity)
-    _, evaluated = next(evaluate_cases([uncertain], lambda _: rows, [rows.shape[0]]))
+    _, evaluated = next(
+        evaluate_cases([uncertain], lambda _, k, n: found.between(k, k + n), [per_case])
+    )
     return _answer(summarise(evaluated, samples, sensitivity), paths, case.id)
 
 
@@ -232,14 +255,24 @@ def risk_batch(body: bytes, sensitivity: bool, limit: int) -> list[dict[str, Any
     prepared = [_uncertain_case(c, request, k) for k, c in enumerate(request.cases)]
     samples, d = request.samples, len(request.uncertainty)
     per_case = samples * (d + 2 if sensitivity else 1)
+    cases = [u for u, _ in prepared]
     _check_evaluations(
-        per_case * len(prepared), f"{len(prepared):,} cases × {samples:,} samples of {d} fields"
+        per_case * sum(u.modes for u in cases),
+        samples * d,
+        f"{len(prepared):,} cases × {samples:,} samples of {d} fields",
     )
     ua, ub = unit_design(samples, d, request.seed, request.method)
-    cases = [u for u, _ in prepared]
+    # The values of each distribution once (cases of absolute spreads share them), and each
+    # case's design while its rows are asked for.
+    made: dict[tuple[Distribution, ...], RiskDesign] = {}
 
-    def rows(c: int) -> Any:
-        return design_of([i.distribution for i in cases[c].inputs], ua, ub).rows(sensitivity)
+    def rows(c: int, start: int, count: int) -> Any:
+        key = tuple(i.distribution for i in cases[c].inputs)
+        if key not in made:
+            if len(made) > 64:
+                made.clear()
+            made[key] = design_of(list(key), ua, ub)
+        return made[key].between(start, start + count)
 
     answers: list[dict[str, Any]] = []
     for c, evaluated in evaluate_cases(cases, rows, [per_case] * len(cases)):

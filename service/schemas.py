@@ -16,7 +16,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_valida
 from domain.batch import CASE_LAYOUT, DEFAULTED_FIELDS, WheelPosition
 from domain.coupling import CouplingEffect, Regime
 from domain.curving import kinematic_angle_of_attack
-from domain.prediction import AmplitudeSource, AmplitudeStatus, ScopeWarning
+from domain.prediction import OUT_OF_SCOPE, AmplitudeSource, AmplitudeStatus, ScopeWarning
 from service.jobs.status import JobStatus
 from service.struct_models import bounds as field_bounds
 
@@ -881,9 +881,9 @@ class Risk(_Output):
         description="Fraction of the samples in each amplitude status."
     )
     out_of_scope: float = Field(
-        description="Fraction of the samples with a scope warning of the analytical model "
-        "(reverse_sliding, high_spl, non_proportional_damping, slip_region, unbounded, "
-        "stiffness_coupling, closed_form_disagrees)."
+        description="Fraction of the samples with a scope warning of the analytical model ("
+        + ", ".join(WARNING_LABELS[int(w)] for w in WARNING_LABELS if w & OUT_OF_SCOPE)
+        + ")."
     )
     uncomputed: float = Field(
         description="Fraction of the samples the model has no answer for (left out of the rest)."

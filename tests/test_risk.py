@@ -124,8 +124,8 @@ def test_wilson_interval_is_scipys(hits: int, samples: int) -> None:
 
 async def test_a_wheel_of_modes_squeals_when_any_mode_does(client: httpx.AsyncClient) -> None:
     modes = [
-        {"mass": 74.5, "damping": 103.0, "stiffness": 3.57e9},
         {"mass": 60.0, "damping": 5000.0, "stiffness": 8e9},  # heavily damped: never squeals
+        {"mass": 74.5, "damping": 103.0, "stiffness": 3.57e9},
     ]
     uncertain = {"operation.angle_of_attack": {"kind": "uniform", "low": 0.002, "high": 0.02}}
     one = {"preset": TABLE1, "uncertainty": uncertain, "samples": 4096}
@@ -223,4 +223,92 @@ async def test_a_bad_case_of_a_batch_is_named(client: httpx.AsyncClient) -> None
         "/risk/batch", content=json.dumps(body), headers={"content-type": "application/json"}
     )
     assert r.status_code == 422
-    assert r.json()["errors"][0]["field"] == "cases.0.uncertainty.operation.curve_radius"
+    assert r.json()["errors"][0]["field"] == "uncertainty.operation.curve_radius"
+    assert r.json()["detail"].startswith("cases.0: uncertainty.operation.curve_radius:")
+
+
+def test_sobol_indices_of_the_ishigami_function() -> None:
+    # Ishigami (a = 7, b = 0.1) on [-π, π]³: S = (0.3139, 0.4424, 0), S_T = (0.5576,
+    # 0.4424, 0.2437) analytically (Saltelli et al. 2008, §4.9); x₃ acts only with x₁.
+    from domain.risk import RiskDesign, sobol_indices, unit_design
+
+    ua, ub = unit_design(2**15, 3, 0, "sobol")
+    design = RiskDesign(np.pi * (2 * ua - 1), np.pi * (2 * ub - 1))
+
+    def f(x: np.ndarray) -> np.ndarray:
+        return np.sin(x[:, 0]) + 7 * np.sin(x[:, 1]) ** 2 + 0.1 * x[:, 2] ** 4 * np.sin(x[:, 0])
+
+    y = f(design.rows(True)).reshape(5, -1)
+    s = sobol_indices(y[0], y[1], y[2:])
+    assert s.first_order == pytest.approx([0.3139, 0.4424, 0.0], abs=0.01)
+    assert s.total == pytest.approx([0.5576, 0.4424, 0.2437], abs=0.01)
+    for value, (lo, hi) in zip(s.total, s.total_interval, strict=True):
+        assert lo <= value <= hi
+
+
+def test_cases_in_chunks_evaluate_as_they_do_whole() -> None:
+    # Cases of 1, 3 and 2 wheel modes, cut into chunks of 7 evaluations or evaluated whole:
+    # the same answers, each case's in order.
+    from dataclasses import fields as dataclass_fields
+
+    from domain.risk import Input, UncertainCase, design, evaluate_cases
+
+    one = CaseBatch.from_case(MEEHAN2020)
+    base = {
+        f.name: np.atleast_1d(getattr(one, f.name)).astype(float) for f in dataclass_fields(one)
+    }
+
+    def wheel(masses: list[float]) -> dict[str, np.ndarray]:
+        out = {k: np.repeat(v, len(masses)) for k, v in base.items()}
+        out["wheel_mass"] = np.array(masses)
+        return out
+
+    spread = [Input("angle_of_attack", Distribution("uniform", (0.002, 0.02), 0.0, 0.1))]
+    cases = [UncertainCase(wheel(m), spread) for m in ([74.5], [74.5, 60, 50], [40, 74.5])]
+    found = design([i.distribution for i in spread], 25, 1, "random")
+
+    def rows(_: int, k: int, n: int) -> np.ndarray:
+        return found.between(k, k + n)
+
+    sizes = [found.evaluated(True)] * 3
+    small = list(evaluate_cases(cases, rows, sizes, chunk=7))
+    whole = list(evaluate_cases(cases, rows, sizes, chunk=10**6))
+    assert [c for c, _ in small] == [c for c, _ in whole] == [0, 1, 2]
+    for (_, a), (_, b) in zip(small, whole, strict=True):
+        assert np.array_equal(a.squeal, b.squeal) and np.allclose(a.spl, b.spl, equal_nan=True)
+    # A wheel squeals where its loudest-growing mode does: the one-mode case is the first
+    # mode of the second.
+    alone = evaluate_cases([UncertainCase(wheel([60]), spread)], rows, sizes[:1])
+    assert np.all(whole[1][1].squeal >= next(iter(alone))[1].squeal)
+
+
+async def test_a_case_that_never_squeals_has_no_level_index(client: httpx.AsyncClient) -> None:
+    body = {
+        "preset": TABLE1,
+        "wheel": {"damping": 5000.0},
+        "uncertainty": {"creep.static_friction": {"kind": "uniform", "low": 0.3, "high": 0.6}},
+        "samples": 512,
+    }
+    answer = (await risk(client, body)).json()
+    assert answer["probability"] == 0 and answer["spl"] is None
+    spl = answer["sensitivity"]["creep.static_friction"]["spl"]
+    assert spl["first_order"] is None and spl["total"] is None
+    assert answer["sensitivity"]["creep.static_friction"]["squeal"]["total"] == 0
+
+
+async def test_per_mode_fields_of_a_wheel_of_modes_are_relative(client: httpx.AsyncClient) -> None:
+    body = {
+        "preset": TABLE1,
+        "wheel": {"modes": [{"mass": 74.5, "damping": 103.0, "stiffness": 3.57e9}]},
+        "uncertainty": {"wheel.damping": {"kind": "uniform", "low": 50, "high": 150}},
+        "samples": 64,
+    }
+    r = await risk(client, body)
+    assert r.status_code == 422 and "relative" in r.json()["detail"]
+    body["uncertainty"]["wheel.damping"] = {
+        "kind": "uniform",
+        "low": 0.5,
+        "high": 1.5,
+        "relative": True,
+    }
+    assert (await risk(client, body)).status_code == 200
