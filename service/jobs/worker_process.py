@@ -44,6 +44,7 @@ def load_kernels(engine: bool = True) -> float:
     that forks workers afterwards loads the analytical kernels alone (one thread).
     """
     from domain.batch import CaseBatch
+    from domain.mitigation import Lever, lever_thresholds
     from domain.parameters import MEEHAN2020
     from domain.prediction import predict
     from domain.simulation import simulate, simulate_batch
@@ -52,6 +53,7 @@ def load_kernels(engine: bool = True) -> float:
     started = time.perf_counter()
     predict(CaseBatch.from_case(MEEHAN2020))
     stability_analysis(CaseBatch.from_case(MEEHAN2020))
+    lever_thresholds(CaseBatch.from_case(MEEHAN2020), {Lever.WHEEL_DAMPING: (0.0, 1e6)})
     if engine:
         simulate(CaseBatch.from_case(MEEHAN2020), duration=1e-3)
         simulate_batch(CaseBatch.from_case(MEEHAN2020, contact_angle=[0.0, 0.1]), duration=1e-3)
