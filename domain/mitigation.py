@@ -27,6 +27,7 @@ from domain.arrays import Array
 from domain.batch import CaseBatch, Columns
 from domain.compiled import equation, kernel
 from domain.linearisation import linearise_case
+from domain.operating_point import fastest
 
 
 class Lever(IntEnum):
@@ -75,9 +76,7 @@ def growth_of(row: Array) -> float:
         row[columns.ANGLE_OF_ATTACK],
         row[columns.ROLLING_SPEED],
     )
-    e = lin.steady.exponents
-    a, b = e.mode_1.real, e.mode_2.real
-    return a if a >= b or math.isnan(a) else b
+    return fastest(lin.steady.exponents)[0].real
 
 
 @equation
@@ -150,16 +149,24 @@ def _toward(
 
 @kernel
 def _thresholds(
-    c: Columns, levers: NDArray[np.int64], lows: Array, highs: Array, out: Array
+    c: Columns,
+    levers: NDArray[np.int64],
+    lows: Array,
+    highs: Array,
+    out: Array,
+    current: Array,
+    growth: Array,
 ) -> None:
     for i in range(c.shape[1]):
         base = c[:, i].copy()
         row = base.copy()
         axial = base[columns.MODE_ANGLE] == base[columns.CONTACT_ANGLE]
         g0 = growth_of(base)
+        growth[i] = g0
         for k in range(levers.shape[0]):
             lever = levers[k]
             start = _value(base, lever)
+            current[i, k] = start
             down = _toward(row, base, lever, axial, start, lows[k], g0)
             for j in range(row.shape[0]):
                 row[j] = base[j]
@@ -204,23 +211,10 @@ def lever_thresholds(batch: CaseBatch, bounds: dict[Lever, tuple[float, float]])
     c = c.reshape(c.shape[0], -1)
     n = c.shape[1]
     out = np.full((n, len(levers)), np.nan)
+    current = np.full((n, len(levers)), np.nan)
+    growth = np.full(n, np.nan)
     lows = np.array([bounds[lv][0] for lv in levers], dtype=float)
     highs = np.array([bounds[lv][1] for lv in levers], dtype=float)
-    _thresholds(c, np.array([int(lv) for lv in levers], dtype=np.int64), lows, highs, out)
-    current = np.column_stack([_current(c, lv) for lv in levers]) if levers else out[:, :0]
-    growth = np.array([growth_of(np.ascontiguousarray(c[:, i])) for i in range(n)])
+    kinds = np.array([int(lv) for lv in levers], dtype=np.int64)
+    _thresholds(c, kinds, lows, highs, out, current, growth)
     return Thresholds(growth, current, out, levers)
-
-
-def _current(c: Array, lever: Lever) -> Array:
-    if lever == Lever.RAIL_DAMPING:
-        return np.ones(c.shape[1])
-    field = {
-        Lever.WHEEL_DAMPING: columns.WHEEL_DAMPING,
-        Lever.STATIC_FRICTION: columns.STATIC_FRICTION,
-        Lever.ANGLE_OF_ATTACK: columns.ANGLE_OF_ATTACK,
-        Lever.CONTACT_ANGLE: columns.CONTACT_ANGLE,
-        Lever.ROLLING_SPEED: columns.ROLLING_SPEED,
-    }[lever]
-    result: Array = c[field].copy()
-    return result

@@ -42,6 +42,14 @@ class Exponents(NamedTuple):
 
 
 @equation
+def fastest(e: Exponents) -> tuple[complex, bool]:
+    """The exponent that decides the verdict, the one of larger Re s (mode 1 on a tie or
+    where mode 1's is NaN), and whether it is mode 1."""
+    first = e.mode_1.real >= e.mode_2.real or math.isnan(e.mode_1.real)
+    return (e.mode_1 if first else e.mode_2), first
+
+
+@equation
 def perturbed_exponent(
     eigenvalue: complex,
     modal_damping: complex,

@@ -23,6 +23,7 @@ from domain.batch import CaseBatch, Columns
 from domain.compiled import MAX_THREADS, PARALLEL_LOCK, equation, kernel, parallel_kernel
 from domain.coupling import Regime
 from domain.linearisation import CaseLinearisation, linearise_case, linearise_row
+from domain.operating_point import fastest
 
 #: |f_np| above which the paper's analytical errors exceeded 3 dB (36).
 NON_PROPORTIONALITY_LIMIT = 500.0
@@ -237,8 +238,7 @@ def predict_case(
     closed_form_squeal = sigma > 0
     # The verdict, its growth and frequency: the operating point (§4a).
     e = op.exponents
-    first = e.mode_1.real >= e.mode_2.real or math.isnan(e.mode_1.real)
-    s = e.mode_1 if first else e.mode_2
+    s, first = fastest(e)
     growth, frequency = s.real, abs(s.imag) / (2 * math.pi)
     squeal = growth > 0
     sliding = lin.nominal_creepage > critical_creep

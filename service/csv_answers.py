@@ -166,7 +166,7 @@ def _mode_columns(
     starts = np.asarray(wheels.starts, dtype=np.intp)
     counts = np.asarray(wheels.counts, dtype=np.intp)
     given = np.asarray(wheels.given, dtype=bool)
-    owner = np.repeat(np.arange(counts.size), counts)  # the case of each prediction row
+    owner = wheels.owner  # the case of each prediction row
     row = np.where(case_of >= 0, case_of, 0)
     case = np.where(case_of >= 0, owner[row], -1)
     mine = (case >= 0) & given[np.maximum(case, 0)]

@@ -330,7 +330,8 @@ if tuple(FIELD_SOURCES) != CSV_COLUMNS or not set(MODE_FIELDS[1:]) <= set(FIELD_
     raise ImportError("service.schemas.Prediction and the records' fields disagree")
 
 
-def _finite(x: Any) -> float | None:
+def finite_or_none(x: Any) -> float | None:
+    """A number of an answer, null where it is not finite."""
     v = float(x)
     return v if math.isfinite(v) else None
 
@@ -378,7 +379,7 @@ def _stability_fields(a: StabilityAnalysis, index: int) -> dict[str, Any]:
         "coupling_factor": float(m.coupling_factor[i]),
         "friction": float(lin.friction[i]),
         "uncoupled_frequencies": {
-            "wheel": _finite(a.wheel_frequency[i]),
+            "wheel": finite_or_none(a.wheel_frequency[i]),
             "rail": float(a.rail_frequency[i]),
         },
         "modes": modes,
@@ -399,12 +400,12 @@ def _stability_fields(a: StabilityAnalysis, index: int) -> dict[str, Any]:
             "squeal": bool(lin.growth_rates[i].max() > 0),
             "growth_rate": float(lin.growth_rates[i].max()),
         },
-        "non_proportionality": _finite(a.non_proportionality[i]),
+        "non_proportionality": finite_or_none(a.non_proportionality[i]),
         "optimum": {
-            "mode_angle": _finite(opt.amplification_angle[i]),
-            "coupling_factor": _finite(opt.amplification_factor[i]),
+            "mode_angle": finite_or_none(opt.amplification_angle[i]),
+            "coupling_factor": finite_or_none(opt.amplification_factor[i]),
             "decay_mode_angle": float(opt.decay_angle[i]),
             "decay_coupling_factor": float(opt.decay_factor[i]),
-            "max_stiffness_coupling_damping": _finite(a.max_stiffness_coupling_damping[i]),
+            "max_stiffness_coupling_damping": finite_or_none(a.max_stiffness_coupling_damping[i]),
         },
     }

@@ -34,6 +34,7 @@ from service.case_input import (
     check_count,
 )
 from service.problems import ProblemError, from_validation_errors
+from service.responses import finite_or_none
 from service.schemas import (
     AMPLITUDE_STATUS_LABELS,
     BOUNDS,
@@ -130,16 +131,12 @@ def _input(
     return Input(name, distribution, spread.relative)
 
 
-def _nullable(x: float) -> float | None:
-    return x if math.isfinite(x) else None
-
-
 def _index(ix: Any, k: int) -> dict[str, Any]:
     return {
-        "first_order": _nullable(float(ix.first_order[k])),
-        "total": _nullable(float(ix.total[k])),
-        "first_order_interval": [_nullable(float(v)) for v in ix.first_order_interval[k]],
-        "total_interval": [_nullable(float(v)) for v in ix.total_interval[k]],
+        "first_order": finite_or_none(float(ix.first_order[k])),
+        "total": finite_or_none(float(ix.total[k])),
+        "first_order_interval": [finite_or_none(float(v)) for v in ix.first_order_interval[k]],
+        "total_interval": [finite_or_none(float(v)) for v in ix.total_interval[k]],
     }
 
 
@@ -205,7 +202,7 @@ def _answer(result: Any, paths: list[str], case_id: str | None) -> dict[str, Any
     answer: dict[str, Any] = {} if case_id is None else {"id": case_id}
     answer |= {
         "samples": result.samples,
-        "probability": _nullable(result.probability),
+        "probability": finite_or_none(result.probability),
         "probability_interval": list(result.probability_interval),
         "spl": result.spl,
         "frequency": result.frequency,
