@@ -48,7 +48,7 @@ SCAN_STEPS = 24
 BISECTIONS = 48
 
 
-@equation
+@kernel  # called, not inlined: the loop calls it from five places
 def growth_of(row: Array) -> float:
     """The verdict's growth rate [1/s] of one case given as a column of a batch block (the
     fields in the order of :mod:`domain.columns`): Re s of the fastest exponent at the
