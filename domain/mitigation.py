@@ -1,16 +1,21 @@
 """The least change that stops squeal: for each lever, the value at which the verdict's growth
-rate reaches zero, the other fields held (docs/MODEL.md §12).
+rate reaches zero, the other fields held, and the value at which the level falls to a target
+(docs/MODEL.md §12).
 
 The verdict of a case is the sign of the growth rate of the fastest exponent at its
 operating point (§4a). Along one lever that growth rate is a smooth function of the lever's
 value; its zero nearest the case's value is the lever's threshold. Each case and lever is
-bracketed by stepping from the case's value toward the lever's bound until the growth changes
-sign, then bisected, in one compiled loop over the batch (no per-case Python).
+bracketed by stepping outward from the case's value, both directions in order of distance,
+until the growth changes sign, and the bracket is then narrowed by the Illinois method with a
+bisection safeguard, in one compiled loop over the batch's cases (no per-case Python), on
+every core.
 
 References
 ----------
 .. [1] P. A. Meehan, "Prediction of wheel squeal noise under mode coupling",
-   J. Sound Vib. 465 (2020) 115025, (17)–(21) (the growth and its damping).
+   J. Sound Vib. 465 (2020) 115025, (15), (17)–(23).
+.. [2] M. Dowell and P. Jarratt, "A modified regula falsi method for computing the root of an
+   equation", BIT 11 (1971) 168–174 (the Illinois method).
 """
 
 from __future__ import annotations
@@ -19,15 +24,17 @@ import math
 from dataclasses import dataclass
 from enum import IntEnum
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
 from domain import columns
 from domain.arrays import Array
 from domain.batch import CaseBatch, Columns
-from domain.compiled import equation, kernel
+from domain.compiled import MAX_THREADS, PARALLEL_LOCK, equation, kernel, parallel_kernel
 from domain.linearisation import linearise_case
 from domain.operating_point import fastest
+from domain.prediction import Unpredictable, predict_one
 
 
 class Lever(IntEnum):
@@ -35,24 +42,48 @@ class Lever(IntEnum):
 
     WHEEL_DAMPING = 0  #: wheel.damping: a wheel damper's rating [N·s/m]
     RAIL_DAMPING = 1  #: a common factor on the rail's vertical and lateral dampings [-]
-    STATIC_FRICTION = 2  #: creep.static_friction: a friction modifier's level [-]
-    ANGLE_OF_ATTACK = 3  #: operation.angle_of_attack: steering [rad]
-    CONTACT_ANGLE = 4  #: contact.angle: rail grinding, either side [rad]
-    ROLLING_SPEED = 5  #: operation.rolling_speed [m/s]
+    #: The local slope of the creep curve at the operating point per critical creep, the
+    #: units of k_z2 in (15), with μ(ξ_o) held: a friction modifier [-]
+    SLIDING_SLOPE = 2
+    STATIC_FRICTION = 3  #: creep.static_friction: a friction modifier's level [-]
+    ANGLE_OF_ATTACK = 4  #: operation.angle_of_attack: steering [rad]
+    CONTACT_ANGLE = 5  #: contact.angle: rail grinding, either side [rad]
+    ROLLING_SPEED = 6  #: operation.rolling_speed [m/s]
 
 
-#: Steps of the bracket search from the case's value to a bound (geometric where the bound
-#: is far, so that a threshold near the value is found as closely as one near the bound).
-SCAN_STEPS = 24
-#: Bisections of a bracket: its width falls by 2^-48, below 1e-14 of the bracket.
-BISECTIONS = 48
+class Objective(IntEnum):
+    """What a lever's root is the root of."""
+
+    GROWTH = 0  #: the verdict's growth rate [1/s]: the threshold of squeal
+    LEVEL = 1  #: the SPL less a target [dB]: where the level falls to the target
 
 
-@kernel  # called, not inlined: the loop calls it from five places
-def growth_of(row: Array) -> float:
+#: Steps of the bracket search from the case's value to each bound. They lengthen by
+#: SCAN_GROWTH each, so that the first is 1/140 of the way and the last a fifth: a small
+#: change (the one that matters) is found as finely as by 140 even steps, a far one coarser.
+SCAN_STEPS = 16
+SCAN_GROWTH = 1.25
+#: Golden-section steps probing where the objective came near zero between scan steps
+#: without crossing it: they narrow the probed interval to 0.618^12, 1/300 of it.
+PROBES = 12
+GOLDEN_SECTION = (3.0 - math.sqrt(5.0)) / 2.0
+#: Most iterations narrowing a bracket; the safeguard's bisections alone would narrow it by
+#: 2^-64, so the tolerance ends it first.
+MAX_REFINEMENTS = 64
+#: A bracket is narrow enough at this fraction of its end's magnitude plus the same fraction
+#: of the lever's range (for a threshold at zero).
+RELATIVE_TOLERANCE = 1e-13
+#: Batches of at least this many cases run on every core: a case takes about a hundred
+#: growth evaluations, so a small batch already pays for the threads.
+PARALLEL_THRESHOLD = 16
+
+
+@kernel  # called, not inlined: the loops call it from many places
+def operating_point_of(row: Array) -> tuple[float, float, float, float]:
     """The verdict's growth rate [1/s] of one case given as a column of a batch block (the
-    fields in the order of :mod:`domain.columns`): Re s of the fastest exponent at the
-    operating point, as :func:`domain.prediction.predict_case` takes it."""
+    fields in the order of :mod:`domain.columns`), Re s of the fastest exponent at the
+    operating point as :func:`domain.prediction.predict_case` takes it; with ξ_o [-], μ(ξ_o)
+    and dμ/dξ at ξ_o of the case's creep curve [-]."""
     lin = linearise_case(
         row[columns.WHEEL_MASS],
         row[columns.WHEEL_DAMPING],
@@ -76,16 +107,47 @@ def growth_of(row: Array) -> float:
         row[columns.ANGLE_OF_ATTACK],
         row[columns.ROLLING_SPEED],
     )
-    return fastest(lin.steady.exponents)[0].real
+    growth = fastest(lin.steady.exponents)[0].real
+    return growth, lin.nominal_creepage, lin.steady.friction, lin.steady.creep_slope
+
+
+@kernel
+def level_of(row: Array) -> tuple[bool, float, int]:
+    """The verdict, the SPL [dB] (NaN without a level) and the :class:`Unpredictable` code of
+    one case given as a column of a batch block: :func:`domain.prediction.predict_one`."""
+    p = predict_one(
+        row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7], row[8], row[9],
+        row[10], row[11], row[12], row[13], row[14], row[15], row[16], row[17], row[18],
+        row[19], row[20], row[21],
+    )  # fmt: skip
+    return p.squeal, p.spl, p.unpredictable
 
 
 @equation
-def _value(base: Array, lever: int) -> float:
-    """The case's own value of a lever (the rail damping factor is 1)."""
+def _excess(row: Array, objective: int, target: float) -> float:
+    """Positive on the side of the lever where the case squeals (GROWTH) or is louder than
+    ``target`` (LEVEL); NaN where it cannot be said. A squealing case without a level
+    (docs/MODEL.md §5) counts as louder than any target."""
+    if objective == Objective.GROWTH:
+        return operating_point_of(row)[0]
+    squeal, spl, unpredictable = level_of(row)
+    if unpredictable != Unpredictable.NONE:
+        return math.nan
+    if not squeal:
+        return -1.0
+    return spl - target if math.isfinite(spl) else 1.0
+
+
+@equation
+def _value(base: Array, lever: int, slope: float) -> float:
+    """The case's own value of a lever: its field, 1 for the rail damping factor, and the
+    creep curve's slope at the operating point per critical creep for the sliding slope."""
     if lever == Lever.WHEEL_DAMPING:
         return float(base[columns.WHEEL_DAMPING])
     if lever == Lever.RAIL_DAMPING:
         return 1.0
+    if lever == Lever.SLIDING_SLOPE:
+        return slope * float(base[columns.CRITICAL_CREEP])
     if lever == Lever.STATIC_FRICTION:
         return float(base[columns.STATIC_FRICTION])
     if lever == Lever.ANGLE_OF_ATTACK:
@@ -96,14 +158,43 @@ def _value(base: Array, lever: int) -> float:
 
 
 @equation
-def _set(row: Array, base: Array, lever: int, value: float, axial: bool) -> None:
-    """Row = the case with the lever at ``value`` (an axial wheel mode's angle follows the
-    contact angle)."""
+def _range(
+    base: Array, lever: int, low: float, high: float, creepage: float, friction: float
+) -> tuple[float, float]:
+    """The lever's range for this case from its field's bounds: for the rail damping factor
+    the factors keeping both dampings within theirs (none for an undamped rail); for the
+    sliding slope those keeping the slip slope k_z1 = μ(ξ_o) − s (ξ_o/ξ_c − 1) of the
+    curve positive (none where ξ_o ≤ ξ_c: the operating point is not on the falling branch)."""
+    if lever == Lever.RAIL_DAMPING:
+        most = max(base[columns.RAIL_VERTICAL_DAMPING], base[columns.RAIL_LATERAL_DAMPING])
+        least = min(base[columns.RAIL_VERTICAL_DAMPING], base[columns.RAIL_LATERAL_DAMPING])
+        if not most > 0:
+            return 1.0, 1.0
+        return (low / least if low > 0 else 0.0), high / most
+    if lever == Lever.SLIDING_SLOPE:
+        beyond = creepage / base[columns.CRITICAL_CREEP] - 1.0
+        if not beyond > 0 or not friction > 0:
+            return math.nan, math.nan
+        return low, min(high, math.nextafter(friction / beyond, -math.inf))
+    return low, high
+
+
+@equation
+def _set(
+    row: Array, base: Array, lever: int, value: float, axial: bool, creepage: float, friction: float
+) -> None:
+    """Row = the case with the lever at ``value``. An axial wheel mode's angle follows the
+    contact angle; the sliding slope replaces the creep curve by the bilinear curve (15)
+    through μ(ξ_o) with that slope at ξ_o."""
     if lever == Lever.WHEEL_DAMPING:
         row[columns.WHEEL_DAMPING] = value
     elif lever == Lever.RAIL_DAMPING:
         row[columns.RAIL_VERTICAL_DAMPING] = base[columns.RAIL_VERTICAL_DAMPING] * value
         row[columns.RAIL_LATERAL_DAMPING] = base[columns.RAIL_LATERAL_DAMPING] * value
+    elif lever == Lever.SLIDING_SLOPE:
+        beyond = creepage / base[columns.CRITICAL_CREEP] - 1.0
+        row[columns.SLIP_SLOPE] = friction - value * beyond
+        row[columns.SLIDING_SLOPE] = value
     elif lever == Lever.STATIC_FRICTION:
         row[columns.STATIC_FRICTION] = value
     elif lever == Lever.ANGLE_OF_ATTACK:
@@ -117,34 +208,265 @@ def _set(row: Array, base: Array, lever: int, value: float, axial: bool) -> None
 
 
 @equation
-def _toward(
-    row: Array, base: Array, lever: int, axial: bool, start: float, end: float, g0: float
+def _point(start: float, end: float, k: int) -> float:
+    """Step k of SCAN_STEPS from ``start`` to ``end``, each SCAN_GROWTH times the last: in
+    log space where both are positive and more than a decade apart, else in the value."""
+    t = (SCAN_GROWTH**k - 1.0) / (SCAN_GROWTH**SCAN_STEPS - 1.0)
+    if start > 0 and end > 0 and (end / start > 10 or start / end > 10):
+        return float(start * (end / start) ** t)
+    return start + (end - start) * t
+
+
+@equation
+def _excess_at(
+    row: Array,
+    base: Array,
+    lever: int,
+    value: float,
+    axial: bool,
+    creepage: float,
+    friction: float,
+    objective: int,
+    target: float,
 ) -> float:
-    """The zero of the growth rate between the case's value ``start`` and ``end`` nearest
-    ``start`` (NaN where the sign does not change on the way): a scan for the first sign
-    change, geometric where both ends are positive and far apart, then bisection."""
-    if start == end or math.isnan(g0):
+    """:func:`_excess` of the case with the lever at ``value``."""
+    _set(row, base, lever, value, axial, creepage, friction)
+    return _excess(row, objective, target)
+
+
+@equation
+def _refine(
+    row: Array,
+    base: Array,
+    lever: int,
+    axial: bool,
+    creepage: float,
+    friction: float,
+    objective: int,
+    target: float,
+    positive: bool,
+    lo: float,
+    f_lo: float,
+    hi: float,
+    f_hi: float,
+    scale: float,
+) -> float:
+    """Narrow a bracket [lo, hi] (lo on the case's side, hi on the other) by the Illinois
+    method, a bisection wherever the last three steps did not halve it or an end has no
+    value; the end of the other side (a NaN counts as the case's side, so that the answer is
+    a value known to be on the other)."""
+    checkpoint = abs(hi - lo)
+    last = 0  # which end the previous step moved: -1 lo, +1 hi
+    for it in range(MAX_REFINEMENTS):
+        width = abs(hi - lo)
+        if width <= RELATIVE_TOLERANCE * (max(abs(lo), abs(hi)) + scale):
+            break
+        bisect = False
+        if it > 0 and it % 3 == 0:
+            bisect = width > 0.5 * checkpoint
+            checkpoint = width
+        x = 0.5 * (lo + hi)
+        if not bisect and math.isfinite(f_lo) and math.isfinite(f_hi) and f_lo != f_hi:
+            y = hi - f_hi * (hi - lo) / (f_hi - f_lo)
+            if min(lo, hi) < y < max(lo, hi):
+                x = y
+        f = _excess_at(row, base, lever, x, axial, creepage, friction, objective, target)
+        if math.isnan(f) or (f > 0) == positive:
+            lo, f_lo = x, f
+            if last == -1:
+                f_hi *= 0.5
+            last = -1
+        else:
+            hi, f_hi = x, f
+            if last == 1:
+                f_lo *= 0.5
+            last = 1
+    return hi
+
+
+@equation
+def _probe(
+    row: Array,
+    base: Array,
+    lever: int,
+    axial: bool,
+    creepage: float,
+    friction: float,
+    objective: int,
+    target: float,
+    positive: bool,
+    a: float,
+    b: float,
+    f_b: float,
+    c: float,
+) -> tuple[float, float]:
+    """A point of the other side between ``a`` and ``c``, about ``b`` where the objective
+    came nearest zero of the three, by a golden-section search toward zero (NaN, NaN where
+    PROBES steps find none): a band of the other verdict narrower than the scan's steps."""
+    sign = 1.0 if positive else -1.0
+    h_b = sign * f_b
+    for _ in range(PROBES):
+        far = c if abs(c - b) > abs(b - a) else a
+        x = b + GOLDEN_SECTION * (far - b)
+        f = _excess_at(row, base, lever, x, axial, creepage, friction, objective, target)
+        if math.isnan(f):
+            break
+        if (f > 0) != positive:
+            return x, f
+        h = sign * f
+        if h < h_b:  # x is the new middle; b an end
+            if far == c:
+                a = b
+            else:
+                c = b
+            b, h_b = x, h
+        elif far == c:
+            c = x
+        else:
+            a = x
+    return math.nan, math.nan
+
+
+@equation
+def _nearest(
+    row: Array,
+    base: Array,
+    lever: int,
+    axial: bool,
+    creepage: float,
+    friction: float,
+    objective: int,
+    target: float,
+    start: float,
+    low: float,
+    high: float,
+    f_start: float,
+) -> float:
+    """The root of the objective nearest ``start`` within [low, high] (NaN where the sign
+    does not change there): both directions stepped in order of distance, a step where the
+    objective turns back from zero probed by :func:`_probe`, each bracket narrowed by
+    :func:`_refine`; a direction stops once its steps are farther than a root found."""
+    if math.isnan(f_start) or math.isnan(low) or math.isnan(high):
         return math.nan
-    geometric = start > 0 and end > 0 and (end / start > 10 or start / end > 10)
-    previous = start
-    for k in range(1, SCAN_STEPS + 1):
-        t = k / SCAN_STEPS
-        v = start * (end / start) ** t if geometric else start + (end - start) * t
-        _set(row, base, lever, v, axial)
-        g = growth_of(row)
-        if not math.isnan(g) and (g > 0) != (g0 > 0):
-            lo, hi = previous, v
-            for _ in range(BISECTIONS):
-                mid = 0.5 * (lo + hi)
-                _set(row, base, lever, mid, axial)
-                gm = growth_of(row)
-                if (gm > 0) == (g0 > 0):
-                    lo = mid
-                else:
-                    hi = mid
-            return hi  # the first value with the other verdict
-        previous = v
-    return math.nan
+    positive = f_start > 0
+    sign = 1.0 if positive else -1.0
+    scale = high - low
+    best, best_distance = math.nan, math.inf
+    k_down, k_up = 0, 0
+    # Each direction's last two points (the one before the last: NaN at the start).
+    prev_down, prev_up = start, start
+    f_down, f_up = f_start, f_start
+    before_down, before_up = math.nan, math.nan
+    f_before_down, f_before_up = math.nan, math.nan
+    down_done, up_done = not start > low, not start < high
+    while not (down_done and up_done):
+        v_down = _point(start, low, k_down + 1)
+        v_up = _point(start, high, k_up + 1)
+        down = not down_done and (up_done or start - v_down <= v_up - start)
+        if down:
+            v, prev, f_prev, before, f_before = (
+                v_down, prev_down, f_down, before_down, f_before_down,
+            )  # fmt: skip
+        else:
+            v, prev, f_prev, before, f_before = v_up, prev_up, f_up, before_up, f_before_up
+        done = abs(prev - start) >= best_distance
+        f = math.nan
+        if not done:
+            f = _excess_at(row, base, lever, v, axial, creepage, friction, objective, target)
+            lo, f_lo, hi, f_hi = prev, f_prev, v, f
+            other = not math.isnan(f) and (f > 0) != positive
+            if (
+                not other
+                and math.isfinite(f)
+                and math.isfinite(f_prev)
+                and math.isfinite(f_before)
+                and sign * f_prev < sign * f_before
+                and sign * f_prev < sign * f
+            ):
+                x, f_x = _probe(
+                    row, base, lever, axial, creepage, friction, objective, target, positive,
+                    before, prev, f_prev, v,
+                )  # fmt: skip
+                if not math.isnan(x):
+                    other = True
+                    lo, f_lo, hi, f_hi = before, f_before, x, f_x
+            if other:
+                r = _refine(
+                    row, base, lever, axial, creepage, friction, objective, target,
+                    positive, lo, f_lo, hi, f_hi, scale,
+                )  # fmt: skip
+                if abs(r - start) < best_distance:
+                    best, best_distance = r, abs(r - start)
+                done = True
+        if down:
+            before_down, f_before_down = prev_down, f_down
+            prev_down, f_down, k_down = v, f, k_down + 1
+            down_done = done or k_down == SCAN_STEPS
+        else:
+            before_up, f_before_up = prev_up, f_up
+            prev_up, f_up, k_up = v, f, k_up + 1
+            up_done = done or k_up == SCAN_STEPS
+    return best
+
+
+@equation
+def _restore(row: Array, base: Array) -> None:
+    for j in range(row.shape[0]):
+        row[j] = base[j]
+
+
+@equation
+def _case_thresholds(
+    c: Columns,
+    i: int,
+    levers: NDArray[np.int64],
+    lows: Array,
+    highs: Array,
+    targets: Array,
+    growth: Array,
+    out: NDArray[np.float64],
+) -> None:
+    """Every lever of case ``i``: out[:, i, k] = current, low, high, threshold, the level
+    there, the target's value."""
+    base = c[:, i].copy()
+    row = base.copy()
+    axial = base[columns.MODE_ANGLE] == base[columns.CONTACT_ANGLE]
+    g0, creepage, friction, slope = operating_point_of(base)
+    growth[i] = g0
+    target = targets[i]
+    f_level = math.nan
+    if not math.isnan(target):
+        f_level = _excess(base, Objective.LEVEL, target)
+    for k in range(levers.shape[0]):
+        lever = levers[k]
+        start = _value(base, lever, slope)
+        low, high = _range(base, lever, lows[k], highs[k], creepage, friction)
+        t = _nearest(
+            row, base, lever, axial, creepage, friction, Objective.GROWTH, 0.0, start, low,
+            high, g0,
+        )  # fmt: skip
+        _restore(row, base)
+        level = math.nan
+        if math.isfinite(t):
+            _set(row, base, lever, t, axial, creepage, friction)
+            squeal, spl, _ = level_of(row)
+            level = spl if squeal else math.nan
+            _restore(row, base)
+        reached = math.nan
+        if f_level <= 0:  # at or below the target already
+            reached = start
+        elif f_level > 0:
+            reached = _nearest(
+                row, base, lever, axial, creepage, friction, Objective.LEVEL, target, start,
+                low, high, f_level,
+            )  # fmt: skip
+            _restore(row, base)
+        out[0, i, k] = start
+        out[1, i, k] = low
+        out[2, i, k] = high
+        out[3, i, k] = t
+        out[4, i, k] = level
+        out[5, i, k] = reached
 
 
 @kernel
@@ -153,49 +475,65 @@ def _thresholds(
     levers: NDArray[np.int64],
     lows: Array,
     highs: Array,
-    out: Array,
-    current: Array,
+    targets: Array,
     growth: Array,
+    out: NDArray[np.float64],
 ) -> None:
     for i in range(c.shape[1]):
-        base = c[:, i].copy()
-        row = base.copy()
-        axial = base[columns.MODE_ANGLE] == base[columns.CONTACT_ANGLE]
-        g0 = growth_of(base)
-        growth[i] = g0
-        for k in range(levers.shape[0]):
-            lever = levers[k]
-            start = _value(base, lever)
-            current[i, k] = start
-            down = _toward(row, base, lever, axial, start, lows[k], g0)
-            for j in range(row.shape[0]):
-                row[j] = base[j]
-            up = _toward(row, base, lever, axial, start, highs[k], g0)
-            for j in range(row.shape[0]):
-                row[j] = base[j]
-            if math.isnan(down):
-                out[i, k] = up
-            elif math.isnan(up):
-                out[i, k] = down
-            else:
-                out[i, k] = down if start - down <= up - start else up
+        _case_thresholds(c, i, levers, lows, highs, targets, growth, out)
+
+
+@parallel_kernel
+def _thresholds_parallel(
+    c: Columns,
+    levers: NDArray[np.int64],
+    lows: Array,
+    highs: Array,
+    targets: Array,
+    growth: Array,
+    out: NDArray[np.float64],
+) -> None:
+    for i in numba.prange(c.shape[1]):
+        _case_thresholds(c, i, levers, lows, highs, targets, growth, out)
 
 
 @dataclass(frozen=True)
 class Thresholds:
-    """The threshold of each lever for each case (NaN where none lies within the lever's
-    bounds), the case's growth rate and its own values."""
+    """Each lever of each case: its value, its range, its threshold and the value reaching
+    a target level; arrays of (cases, levers) unless said, NaN where there is none."""
 
-    growth_rate: Array  #: (cases,) [1/s]
-    current: Array  #: (cases, levers): the case's value of each lever
-    threshold: Array  #: (cases, levers): the nearest value with the other verdict
     levers: tuple[Lever, ...]
+    growth_rate: Array  #: (cases,): the verdict's growth rate [1/s]
+    current: Array  #: the case's value of each lever
+    low: Array  #: the lever's range searched for this case: its low end
+    high: Array  #: and its high end
+    threshold: Array  #: the nearest value with the other verdict
+    level_after: Array  #: the SPL there [dB]; NaN where it does not squeal or has no level
+    target: Array  #: the nearest value at which the SPL is at or below the target [dB]
 
 
-def lever_thresholds(batch: CaseBatch, bounds: dict[Lever, tuple[float, float]]) -> Thresholds:
-    """For every case of a batch and every lever of ``bounds`` (its valid range), the value
-    nearest the case's own at which the verdict changes: for a squealing case the least
-    change that stops it, for a quiet one the margin before it starts.
+def lever_thresholds(
+    batch: CaseBatch,
+    bounds: dict[Lever, tuple[float, float]],
+    target_spl: float | Array | None = None,
+    workers: int | None = None,
+) -> Thresholds:
+    """For every case of a batch and every lever of ``bounds`` (the valid range of its field;
+    for the rail damping factor that of the rail's dampings [N·s/m]), the value nearest the
+    case's own at which the verdict changes: for a squealing case the least change that
+    stops it, for a quiet one the margin before it starts.
+
+    Parameters
+    ----------
+    batch : CaseBatch
+    bounds : dict
+        Lever → (low, high) of its field, in the lever's units.
+    target_spl : float or numpy.ndarray, optional
+        A level per case (or one for all) [dB]: each lever's value nearest the case's own at
+        which the SPL is at or below it (the case's own value where it already is).
+    workers : int, optional
+        Threads for a batch of at least :data:`PARALLEL_THRESHOLD` cases (default: every
+        core); ``1`` keeps it in the calling thread.
 
     Examples
     --------
@@ -203,18 +541,32 @@ def lever_thresholds(batch: CaseBatch, bounds: dict[Lever, tuple[float, float]])
 
     >>> from domain.parameters import MEEHAN2020
     >>> t = lever_thresholds(CaseBatch.from_case(MEEHAN2020), {Lever.WHEEL_DAMPING: (0, 1e6)})
-    >>> 100 < float(t.threshold[0, 0]) < 1000
-    True
+    >>> print(f"{t.threshold[0, 0]:.2f} N·s/m")
+    250.47 N·s/m
     """
     levers = tuple(bounds)
     c = batch.columns()
     c = c.reshape(c.shape[0], -1)
     n = c.shape[1]
-    out = np.full((n, len(levers)), np.nan)
-    current = np.full((n, len(levers)), np.nan)
+    out = np.full((6, n, len(levers)), np.nan)
     growth = np.full(n, np.nan)
     lows = np.array([bounds[lv][0] for lv in levers], dtype=float)
     highs = np.array([bounds[lv][1] for lv in levers], dtype=float)
     kinds = np.array([int(lv) for lv in levers], dtype=np.int64)
-    _thresholds(c, kinds, lows, highs, out, current, growth)
-    return Thresholds(growth, current, out, levers)
+    targets = np.broadcast_to(
+        np.asarray(np.nan if target_spl is None else target_spl, dtype=float), (n,)
+    ).copy()
+    threads = MAX_THREADS if workers is None else workers
+    if n >= PARALLEL_THRESHOLD and threads > 1 and PARALLEL_LOCK.acquire(blocking=False):
+        try:
+            previous = numba.get_num_threads()
+            numba.set_num_threads(min(threads, MAX_THREADS))
+            try:
+                _thresholds_parallel(c, kinds, lows, highs, targets, growth, out)
+            finally:
+                numba.set_num_threads(previous)
+        finally:
+            PARALLEL_LOCK.release()
+    else:
+        _thresholds(c, kinds, lows, highs, targets, growth, out)
+    return Thresholds(levers, growth, *out)

@@ -28,6 +28,9 @@ from domain.coupling import ClosedFormModes, stiffness_matrix
 
 #: Newton steps on each exponent from the closed-form modes' estimate.
 NEWTON_STEPS = 3
+#: Most Newton steps before the state matrix's eigenvalues are taken instead: a start far
+#: from its root (a heavily damped wheel, a slow train) converges in a few more.
+MAX_NEWTON_STEPS = 12
 #: Largest residual |P(x)| / Σ|a_k||x|^k of an accepted exponent (else the eigenvalues of the
 #: state matrix).
 RESIDUAL_TOLERANCE = 1e-11
@@ -135,19 +138,31 @@ def _newton_root(
 ) -> tuple[complex, bool]:
     """Newton's steps on Q_w(x) Q_r(x) − κ from ``z``; the root and whether it is accepted (a
     backward error within the tolerance, in the upper half-plane; False for NaN)."""
-    for _ in range(NEWTON_STEPS):
+    c3, c2 = aw + ar, bw + br + aw * ar
+    c1, c0 = aw * br + ar * bw, bw * br - kappa
+    accepted = False
+    for k in range(MAX_NEWTON_STEPS):
         qw = (z + aw) * z + bw
         qr = (z + ar) * z + br
+        if k >= NEWTON_STEPS:
+            # Accepted once its backward error is within the tolerance.
+            r = modulus(z)
+            scale = (((r + abs(c3)) * r + abs(c2)) * r + abs(c1)) * r + abs(c0)
+            accepted = modulus(qw * qr - kappa) <= RESIDUAL_TOLERANCE * scale
+            if accepted or not math.isfinite(r):
+                break
         dp = (2 * z + aw) * qr + (2 * z + ar) * qw
         if dp == 0:
             break
         z = z - (qw * qr - kappa) / dp
-    c3, c2 = aw + ar, bw + br + aw * ar
-    c1, c0 = aw * br + ar * bw, bw * br - kappa
-    p = ((z + aw) * z + bw) * ((z + ar) * z + br) - kappa
-    r = modulus(z)
-    scale = (((r + abs(c3)) * r + abs(c2)) * r + abs(c1)) * r + abs(c0)
-    return z, modulus(p) <= RESIDUAL_TOLERANCE * scale and z.imag > 0
+    if not accepted:
+        p = ((z + aw) * z + bw) * ((z + ar) * z + br) - kappa
+        r = modulus(z)
+        scale = (((r + abs(c3)) * r + abs(c2)) * r + abs(c1)) * r + abs(c0)
+        accepted = modulus(p) <= RESIDUAL_TOLERANCE * scale
+    # A root this close to the real axis is a real one (an overdamped or divergent mode),
+    # which the state matrix's eigenvalues tell as such.
+    return z, accepted and z.imag > 1e-9 * modulus(z)
 
 
 @equation

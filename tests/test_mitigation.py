@@ -13,10 +13,12 @@ from domain.mitigation import Lever, lever_thresholds
 from domain.parameters import MEEHAN2020
 from domain.prediction import predict
 
-#: Each lever within the schema's range of its field (the rail damping factor to 100).
+#: Each lever within the schema's range of its field (the rail damping factor: the rail's
+#: dampings within theirs).
 BOUNDS = {
     Lever.WHEEL_DAMPING: (0.0, 1e6),
-    Lever.RAIL_DAMPING: (0.0, 100.0),
+    Lever.RAIL_DAMPING: (0.0, 1e7),
+    Lever.SLIDING_SLOPE: (-5.0, 5.0),
     Lever.STATIC_FRICTION: (1e-9, 2.0),
     Lever.ANGLE_OF_ATTACK: (0.0, 0.1),
     Lever.CONTACT_ANGLE: (0.0, np.pi / 2),
@@ -38,24 +40,54 @@ def test_wheel_damping_threshold_is_the_creep_damping_uncoupled() -> None:
     assert np.isnan(rail.threshold[0, 0])
 
 
-def _with(batch: CaseBatch, i: int, lever: Lever, value: float) -> CaseBatch:
-    """Case i of a batch with one lever at ``value`` (an axial mode following θ_c)."""
-    fields = {f: np.atleast_1d(getattr(batch, f))[i] for f in batch.__dataclass_fields__}
+def test_sliding_slope_threshold_is_the_creep_slope_that_cancels_the_wheel_damping() -> None:
+    # At θ_c = 0 the wheel mode grows while c_w + N μ′/V_0 < 0: a friction modifier stops it
+    # where μ′ = −c_w V_0 / N, which in the units of (15) (per critical creep) is
+    # s = −ξ_c c_w V_0 / N = −0.012834 for Table 1.
+    batch = CaseBatch.from_case(MEEHAN2020)
+    t = lever_thresholds(batch, {Lever.SLIDING_SLOPE: BOUNDS[Lever.SLIDING_SLOPE]})
+    m = MEEHAN2020
+    expected = (
+        -m["creep"]["critical_creep"]
+        * m["wheel"]["damping"]
+        * m["operation"]["rolling_speed"]
+        / m["contact"]["normal_load"]
+    )
+    assert t.threshold[0, 0] == pytest.approx(expected, rel=1e-9)
+    # Its own value is the de Beer curve's local slope at ξ_o per critical creep.
+    p = predict(batch)
+    assert t.current[0, 0] == pytest.approx(p.local_slope[0] * m["creep"]["critical_creep"])
+    assert t.current[0, 0] < expected  # falling faster than the threshold: it squeals
+
+
+def _with(batch: CaseBatch, i: int, lever: Lever, value: float | np.ndarray) -> CaseBatch:
+    """Case i of a batch with one lever at ``value`` (one case per value of an array; an
+    axial mode following θ_c; for the sliding slope, the bilinear curve through the case's
+    μ(ξ_o) with that slope there)."""
+    values = np.atleast_1d(np.asarray(value, dtype=float))
+    one = {f: np.atleast_1d(getattr(batch, f))[i] for f in batch.__dataclass_fields__}
+    fields = {f: np.full(values.shape, v, dtype=float) for f, v in one.items()}
     if lever == Lever.WHEEL_DAMPING:
-        fields["wheel_damping"] = value
+        fields["wheel_damping"] = values
+    elif lever == Lever.SLIDING_SLOPE:
+        p = predict(CaseBatch.from_arrays(**one))
+        beyond = p.nominal_creepage[0] / one["critical_creep"] - 1.0
+        # The cases' curve is de Beer's: μ(ξ_o) is that of (5).
+        fields["slip_slope"] = p.friction[0] - values * beyond
+        fields["sliding_slope"] = values
     elif lever == Lever.RAIL_DAMPING:
-        fields["rail_vertical_damping"] *= value
-        fields["rail_lateral_damping"] *= value
+        fields["rail_vertical_damping"] = one["rail_vertical_damping"] * values
+        fields["rail_lateral_damping"] = one["rail_lateral_damping"] * values
     elif lever == Lever.STATIC_FRICTION:
-        fields["static_friction"] = value
+        fields["static_friction"] = values
     elif lever == Lever.ANGLE_OF_ATTACK:
-        fields["angle_of_attack"] = value
+        fields["angle_of_attack"] = values
     elif lever == Lever.CONTACT_ANGLE:
-        if fields["mode_angle"] == fields["contact_angle"]:
-            fields["mode_angle"] = value
-        fields["contact_angle"] = value
+        if one["mode_angle"] == one["contact_angle"]:
+            fields["mode_angle"] = values
+        fields["contact_angle"] = values
     else:
-        fields["rolling_speed"] = value
+        fields["rolling_speed"] = values
     return CaseBatch.from_arrays(**fields)
 
 
@@ -78,3 +110,72 @@ def test_every_threshold_put_back_stops_the_growth() -> None:
             checked += 1
     assert checked > 100
     assert (t.growth_rate > 0).any() and (t.growth_rate < 0).any()  # squealing and quiet
+
+
+def _grid_nearest(batch: CaseBatch, i: int, lever: Lever, start: float) -> tuple[float, float]:
+    """The nearest sign change of the growth on a fine grid of the lever's range (even and
+    logarithmic points together), by the prediction alone: (its distance, the grid's step
+    there)."""
+    low, high = BOUNDS[lever]
+    grid = np.unique(
+        np.concatenate(
+            [np.linspace(low, high, 4001), np.geomspace(max(low, high * 1e-7), high, 4001)]
+        )
+    )
+    g = predict(_with(batch, i, lever, grid)).growth_rate
+    g0 = predict(_with(batch, i, lever, start)).growth_rate[0]
+    other = (g > 0) != (g0 > 0)
+    if not other.any():
+        return np.inf, 0.0
+    k = int(np.argmin(np.where(other, np.abs(grid - start), np.inf)))
+    step = float(np.max(np.abs(np.diff(grid[max(k - 1, 0) : k + 2]))))
+    return float(abs(grid[k] - start)), step
+
+
+@pytest.mark.parametrize(
+    "lever", [Lever.WHEEL_DAMPING, Lever.STATIC_FRICTION, Lever.ANGLE_OF_ATTACK]
+)
+def test_the_threshold_is_the_nearest_change_of_verdict_on_a_fine_grid(lever: Lever) -> None:
+    # An independent search: the prediction on 8,000 values of the lever. Where the grid
+    # sees a change of verdict within a tenth of the range, the threshold is that change
+    # (to the grid's step); it is never farther than the grid's nearest.
+    batch = random_cases(np.random.default_rng(5), 80)
+    t = lever_thresholds(batch, {lever: BOUNDS[lever]})
+    low, high = BOUNDS[lever]
+    near = 0
+    for i in range(80):
+        start, ours = t.current[i, 0], t.threshold[i, 0]
+        distance, step = _grid_nearest(batch, i, lever, start)
+        if np.isfinite(ours):
+            assert abs(ours - start) <= distance + step, (i, ours, distance)
+        if distance <= 0.1 * (high - low):
+            near += 1
+            assert np.isfinite(ours), (i, distance)
+            assert abs(abs(ours - start) - distance) <= step, (i, ours, distance)
+    assert near >= 5
+
+
+def test_the_target_level_put_back_gives_the_target() -> None:
+    batch = random_cases(np.random.default_rng(3), 80)
+    p = predict(batch)
+    loud = np.isfinite(p.spl) & p.squeal
+    target = np.where(loud, p.spl - 6.0, 90.0)
+    levers = {lv: BOUNDS[lv] for lv in (Lever.WHEEL_DAMPING, Lever.STATIC_FRICTION,
+                                        Lever.ROLLING_SPEED)}  # fmt: skip
+    t = lever_thresholds(batch, levers, target_spl=target)
+    checked = 0
+    for i in np.flatnonzero(loud):
+        for k, lever in enumerate(t.levers):
+            value = t.target[i, k]
+            if not np.isfinite(value):
+                continue
+            q = predict(_with(batch, i, lever, value))
+            # The first value at or below the target: the target itself where the level
+            # falls continuously, or the onset's jump to no squeal.
+            if q.squeal[0]:
+                assert q.spl[0] == pytest.approx(target[i], abs=1e-6)
+            checked += 1
+    assert checked > 20
+    # Quiet cases are below any target already: their own value.
+    quiet = np.flatnonzero(~p.squeal)
+    np.testing.assert_array_equal(t.target[quiet], t.current[quiet])

@@ -53,7 +53,9 @@ def load_kernels(engine: bool = True) -> float:
     started = time.perf_counter()
     predict(CaseBatch.from_case(MEEHAN2020))
     stability_analysis(CaseBatch.from_case(MEEHAN2020))
-    lever_thresholds(CaseBatch.from_case(MEEHAN2020), {Lever.WHEEL_DAMPING: (0.0, 1e6)})
+    lever_thresholds(
+        CaseBatch.from_case(MEEHAN2020), {Lever.WHEEL_DAMPING: (0.0, 1e6)}, target_spl=100.0
+    )
     if engine:
         simulate(CaseBatch.from_case(MEEHAN2020), duration=1e-3)
         simulate_batch(CaseBatch.from_case(MEEHAN2020, contact_angle=[0.0, 0.1]), duration=1e-3)
@@ -61,8 +63,15 @@ def load_kernels(engine: bool = True) -> float:
         # batch (a minute on a fresh cache).
         from domain.prediction import PARALLEL_THRESHOLD
 
+        from domain.mitigation import PARALLEL_THRESHOLD as MITIGATION_THRESHOLD
+
         n = PARALLEL_THRESHOLD
         predict(CaseBatch.from_case(MEEHAN2020, contact_angle=np.linspace(0.0, 0.3, n)))
+        n = MITIGATION_THRESHOLD
+        angles = np.linspace(0.0, 0.3, n)
+        lever_thresholds(
+            CaseBatch.from_case(MEEHAN2020, contact_angle=angles), {Lever.WHEEL_DAMPING: (0, 1e6)}
+        )
     return time.perf_counter() - started
 
 
