@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,8 +26,10 @@ from domain.arrays import Array, ComplexArray
 from domain.compiled import complex_sqrt, equation, kernel, modulus
 from domain.coupling import ClosedFormModes, stiffness_matrix
 
-#: Newton steps on each exponent from the closed-form modes' estimate.
-NEWTON_STEPS = 3
+#: Newton steps on each exponent from the closed-form modes' estimate before its residual is
+#: first checked: the estimate is good to about 1e-3, so two quadratic steps usually reach
+#: the tolerance.
+NEWTON_STEPS = 2
 #: Most Newton steps before the state matrix's eigenvalues are taken instead: a start far
 #: from its root (a heavily damped wheel, a slow train) converges in a few more.
 MAX_NEWTON_STEPS = 12
@@ -92,9 +94,18 @@ def _state_matrix_exponents(
     start_1: complex,
     start_2: complex,
 ) -> Exponents:
-    """The eigenvalues of the 4×4 state matrix (LAPACK), each start taking the nearest of the
-    upper half-plane (a real root stands for itself: a divergent or overdamped mode)."""
+    """All four exponents, each start taking the nearest of the upper half-plane (a real root
+    stands for itself: a divergent or overdamped mode): by Newton from the uncoupled modes
+    where that finds four distinct roots (a heavily damped mode, whose closed-form start is
+    far from its root), else the eigenvalues of the 4×4 state matrix (LAPACK)."""
     mw, mr = wheel_mass, rail_mass
+    w0 = math.sqrt(max(abs(k11) / mw, abs(k22) / mr))
+    aw, bw = wheel_damping / (mw * w0), k11 / (mw * w0 * w0)
+    ar, br = rail_damping / (mr * w0), k22 / (mr * w0 * w0)
+    z0, z1, z2, z3, found = _uncoupled_starts_roots(aw, bw, ar, br, k12k21 / (mw * mr * w0**4))
+    if found:
+        roots = np.array([z0 * w0, z1 * w0, z2 * w0, z3 * w0])
+        return _chosen_exponents(roots, start_1, start_2)
     A = np.zeros((4, 4), dtype=np.complex128)
     A[0, 2] = A[1, 3] = 1.0
     # K12 K21 is all the roots depend on: K12 = k12k21, K21 = 1 gives the same quartic.
@@ -104,8 +115,13 @@ def _state_matrix_exponents(
         if not (math.isfinite(a.real) and math.isfinite(a.imag)):
             nan = complex(math.nan, math.nan)
             return Exponents(nan, nan, False)
-    roots = np.linalg.eigvals(A)
-    # The complex solver returns a real root with an imaginary part of rounding size: it is
+    return _chosen_exponents(np.linalg.eigvals(A), start_1, start_2)
+
+
+@equation
+def _chosen_exponents(roots: Any, start_1: complex, start_2: complex) -> Exponents:
+    """Of the quartic's four roots, the upper half-plane's nearest each start."""
+    # A solver returns a real root with an imaginary part of rounding size: it is
     # real (a divergent or overdamped mode), of the upper half-plane.
     for k in range(4):
         if abs(roots[k].imag) <= 1e-9 * abs(roots[k]):
@@ -133,36 +149,70 @@ def _state_matrix_exponents(
 
 
 @equation
-def _newton_root(
+def _polish(
     z: complex, aw: float, bw: float, ar: float, br: float, kappa: float
 ) -> tuple[complex, bool]:
-    """Newton's steps on Q_w(x) Q_r(x) − κ from ``z``; the root and whether it is accepted (a
-    backward error within the tolerance, in the upper half-plane; False for NaN)."""
+    """Newton's steps on Q_w(x) Q_r(x) − κ from ``z``: at least NEWTON_STEPS, then until
+    the backward error |P(x)| / Σ|a_k||x|^k is within RESIDUAL_TOLERANCE (at most
+    MAX_NEWTON_STEPS); the root and whether it is (False for NaN)."""
     c3, c2 = aw + ar, bw + br + aw * ar
     c1, c0 = aw * br + ar * bw, bw * br - kappa
-    accepted = False
-    for k in range(MAX_NEWTON_STEPS):
+    for k in range(MAX_NEWTON_STEPS + 1):
         qw = (z + aw) * z + bw
         qr = (z + ar) * z + br
         if k >= NEWTON_STEPS:
-            # Accepted once its backward error is within the tolerance.
             r = modulus(z)
             scale = (((r + abs(c3)) * r + abs(c2)) * r + abs(c1)) * r + abs(c0)
-            accepted = modulus(qw * qr - kappa) <= RESIDUAL_TOLERANCE * scale
-            if accepted or not math.isfinite(r):
+            if modulus(qw * qr - kappa) <= RESIDUAL_TOLERANCE * scale:
+                return z, True
+            if k == MAX_NEWTON_STEPS or not math.isfinite(r):
                 break
         dp = (2 * z + aw) * qr + (2 * z + ar) * qw
         if dp == 0:
             break
         z = z - (qw * qr - kappa) / dp
-    if not accepted:
-        p = ((z + aw) * z + bw) * ((z + ar) * z + br) - kappa
-        r = modulus(z)
-        scale = (((r + abs(c3)) * r + abs(c2)) * r + abs(c1)) * r + abs(c0)
-        accepted = modulus(p) <= RESIDUAL_TOLERANCE * scale
-    # A root this close to the real axis is a real one (an overdamped or divergent mode),
-    # which the state matrix's eigenvalues tell as such.
-    return z, accepted and z.imag > 1e-9 * modulus(z)
+    return z, False
+
+
+@equation
+def _newton_root(
+    z: complex, aw: float, bw: float, ar: float, br: float, kappa: float
+) -> tuple[complex, bool]:
+    """:func:`_polish` from ``z``; the root and whether it is accepted: within the tolerance
+    and in the upper half-plane, off the real axis (a root this close to it is a real one,
+    an overdamped or divergent mode, which :func:`_state_matrix_exponents` tells as such)."""
+    z, ok = _polish(z, aw, bw, ar, br, kappa)
+    return z, ok and z.imag > 1e-9 * modulus(z)
+
+
+@equation
+def _quadratic_roots(a: float, b: float) -> tuple[complex, complex]:
+    """The roots of x² + a x + b, the larger in modulus without cancellation."""
+    d = complex_sqrt(complex(a * a - 4.0 * b, 0.0))
+    big = -0.5 * (a + d) if a >= 0 else -0.5 * (a - d)
+    return big, (b / big if big != 0 else 0j)
+
+
+@equation
+def _uncoupled_starts_roots(
+    aw: float, bw: float, ar: float, br: float, kappa: float
+) -> tuple[complex, complex, complex, complex, bool]:
+    """All four roots of Q_w Q_r − κ by Newton from the roots of Q_w and Q_r (the uncoupled
+    modes, real where one is overdamped), and whether they are: each within the tolerance
+    and all four distinct (then they are every root)."""
+    w1, w2 = _quadratic_roots(aw, bw)
+    r1, r2 = _quadratic_roots(ar, br)
+    z0, ok0 = _polish(w1, aw, bw, ar, br, kappa)
+    z1, ok1 = _polish(w2, aw, bw, ar, br, kappa)
+    z2, ok2 = _polish(r1, aw, bw, ar, br, kappa)
+    z3, ok3 = _polish(r2, aw, bw, ar, br, kappa)
+    ok = ok0 and ok1 and ok2 and ok3
+    zs = (z0, z1, z2, z3)
+    for i in range(4):
+        for j in range(i + 1, 4):
+            if not modulus(zs[i] - zs[j]) > 1e-6 * max(modulus(zs[i]), modulus(zs[j])):
+                ok = False
+    return z0, z1, z2, z3, ok
 
 
 @equation
@@ -199,11 +249,14 @@ def quartic_exponents(
     -----
     Scaled by ω_0 = max(√|K_11/m_w|, √|K_22/m_r|) so that the coefficients are of order one
     (x = s/ω_0, monic quadratics Q_w = x² + a_w x + b_w, Q_r = x² + a_r x + b_r, the quartic
-    Q_w Q_r − κ), three Newton steps go from each start. Two roots are accepted when each has
-    a backward error |P(x)| / Σ|a_k||x|^k within :data:`RESIDUAL_TOLERANCE`, lies in the upper
-    half-plane, and the two are distinct: then they and their conjugates are all four roots
-    and none is real. Otherwise (two starts meeting one root, an overdamped or divergent mode)
-    the case takes the eigenvalues of its 4×4 state matrix.
+    Q_w Q_r − κ), Newton's steps go from each start (:func:`_polish`: two, then until the
+    residual is within tolerance, at most :data:`MAX_NEWTON_STEPS`). Two roots are accepted
+    when each has a backward error |P(x)| / Σ|a_k||x|^k within :data:`RESIDUAL_TOLERANCE`,
+    lies in the upper half-plane, and the two are distinct: then they and their conjugates
+    are all four roots and none is real. Otherwise (two starts meeting one root, an
+    overdamped or divergent mode) the case takes all four roots from the uncoupled modes'
+    starts, or failing that the eigenvalues of its 4×4 state matrix
+    (:func:`_state_matrix_exponents`).
 
     Examples
     --------

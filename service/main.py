@@ -10,7 +10,7 @@ from service.jobs import readiness
 from service.jobs.store import iso
 from service.openapi_spec import problem_responses
 from service.problems import ProblemError
-from service.routers import predict, presets, risk, simulate, stability
+from service.routers import mitigate, predict, presets, risk, simulate, stability
 from service.schemas import Readiness
 
 TAGS = [
@@ -40,6 +40,7 @@ def create_app() -> FastAPI:
     app.include_router(predict.router)
     app.include_router(stability.router)
     app.include_router(risk.router)
+    app.include_router(mitigate.router)
     app.include_router(simulate.router)
     app.include_router(presets.router)
 

@@ -371,7 +371,6 @@ def _stability_fields(a: StabilityAnalysis, index: int) -> dict[str, Any]:
         }
         for k in range(2)
     ]
-    opt = a.optimum
     return {
         "regime": REGIME_LABELS[int(m.regime[i])],
         "coupling_effect": EFFECT_LABELS[int(a.coupling_effect[i])],
@@ -401,11 +400,27 @@ def _stability_fields(a: StabilityAnalysis, index: int) -> dict[str, Any]:
             "growth_rate": float(lin.growth_rates[i].max()),
         },
         "non_proportionality": finite_or_none(a.non_proportionality[i]),
-        "optimum": {
-            "mode_angle": finite_or_none(opt.amplification_angle[i]),
-            "coupling_factor": finite_or_none(opt.amplification_factor[i]),
-            "decay_mode_angle": float(opt.decay_angle[i]),
-            "decay_coupling_factor": float(opt.decay_factor[i]),
-            "max_stiffness_coupling_damping": finite_or_none(a.max_stiffness_coupling_damping[i]),
-        },
+        "optimum": optimum_fields(a, i),
     }
+
+
+#: The Optimum schema's fields, each from its array of the analysis: the mode angles of (27)
+#: and the extreme damping of stiffness coupling (30).
+_OPTIMUM: dict[str, Callable[[StabilityAnalysis], Any]] = {
+    "mode_angle": lambda a: a.optimum.amplification_angle,
+    "coupling_factor": lambda a: a.optimum.amplification_factor,
+    "decay_mode_angle": lambda a: a.optimum.decay_angle,
+    "decay_coupling_factor": lambda a: a.optimum.decay_factor,
+    "max_stiffness_coupling_damping": lambda a: a.max_stiffness_coupling_damping,
+}
+
+
+def optimum_fields(a: StabilityAnalysis, i: int) -> dict[str, Any]:
+    """The closed-form optima of row ``i`` (the Optimum schema), null where not finite."""
+    return {name: finite_or_none(of(a)[i]) for name, of in _OPTIMUM.items()}
+
+
+def optimum_columns(a: StabilityAnalysis) -> dict[str, list[float]]:
+    """The closed-form optima of every row, a list per Optimum field (NaN where it has no
+    value, which the JSON encoder writes as null)."""
+    return {name: np.ravel(of(a)).tolist() for name, of in _OPTIMUM.items()}

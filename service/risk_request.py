@@ -3,8 +3,6 @@ analysis (:mod:`domain.risk`) and back, every field named by its dotted path."""
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from typing import Any
 
@@ -37,7 +35,6 @@ from service.problems import ProblemError, from_validation_errors
 from service.responses import finite_or_none
 from service.schemas import (
     AMPLITUDE_STATUS_LABELS,
-    BOUNDS,
     MAX_EVALUATIONS,
     QUANTITIES,
     REGIME_LABELS,
@@ -46,6 +43,7 @@ from service.schemas import (
     RiskBatchRequest,
     RiskRequest,
     RiskSettings,
+    valid_range,
 )
 
 #: The fields a risk analysis may make uncertain: every number of the domain's case, and the
@@ -58,14 +56,6 @@ def _problem(field: str, message: str) -> ProblemError:
     return ProblemError(
         422, f"{where}: {message}", [{"field": where, "message": message, "type": "value_error"}]
     )
-
-
-def _range(path: str) -> tuple[float, float]:
-    """The field's valid range, its open ends moved in by one float."""
-    b = BOUNDS[path]
-    low = math.nextafter(b["gt"], math.inf) if "gt" in b else b.get("ge", -math.inf)
-    high = math.nextafter(b["lt"], -math.inf) if "lt" in b else b.get("le", math.inf)
-    return low, high
 
 
 def _parameters(spread: Any) -> tuple[str, tuple[float, ...]]:
@@ -107,7 +97,7 @@ def _input(
     if path in CURVING and curving is None:
         raise _problem(path, "the case gives an angle of attack, not the curve geometry")
     name = path.rsplit(".", 1)[1] if path in CURVING else FIELD_OF[path]
-    low, high = _range(path)
+    low, high = valid_range(path)
     unit = QUANTITIES[path][0]
     if spread.relative:
         own = np.atleast_1d(
@@ -276,37 +266,3 @@ def risk_batch(body: bytes, sensitivity: bool, limit: int) -> list[dict[str, Any
         result = summarise(evaluated, samples, sensitivity)
         answers.append(_answer(result, prepared[c][1], request.cases[c].id))
     return answers
-
-
-def flat_rows(answers: list[dict[str, Any]]) -> bytes:
-    """The answers as CSV: one row per case, nested fields dotted (``spl.p50``,
-    ``probability_interval.0``, ``sensitivity.contact.angle.squeal.total``), absent ones
-    empty."""
-    rows = [_flat(a) for a in answers]
-    columns: dict[str, None] = {}
-    for row in rows:
-        columns.update(dict.fromkeys(row))
-    out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(columns)
-    for row in rows:
-        writer.writerow(["" if row.get(c) is None else _cell(row[c]) for c in columns])
-    return out.getvalue().encode()
-
-
-def _cell(value: Any) -> str:
-    return ("true" if value else "false") if isinstance(value, bool) else str(value)
-
-
-def _flat(value: Any, prefix: str = "") -> dict[str, Any]:
-    if isinstance(value, dict):
-        out: dict[str, Any] = {}
-        for k, v in value.items():
-            out |= _flat(v, f"{prefix}{k}.")
-        return out
-    if isinstance(value, list):
-        out = {}
-        for k, v in enumerate(value):
-            out |= _flat(v, f"{prefix}{k}.")
-        return out
-    return {prefix[:-1]: value}

@@ -897,6 +897,112 @@ class RiskBatchResponse(_Output):
     results: list[Risk] = Field(description="One per case, in order.")
 
 
+LeverLabel = Literal[
+    "wheel_damping",
+    "rail_damping",
+    "sliding_slope",
+    "static_friction",
+    "angle_of_attack",
+    "contact_angle",
+    "rolling_speed",
+]
+Direction = Literal["raise", "lower", "none"]
+
+
+class LeverTarget(_Output):
+    value: float | None = Field(
+        description="The lever's value nearest the case's at which the SPL is at or below "
+        "target_spl (the case's own value where it already is; a value without squeal where "
+        "the level jumps there from above the target), in the lever's unit; null where none "
+        "lies within its range."
+    )
+    change: float | None = Field(description="(value − current) / |current| [-].")
+    direction: Direction | None = Field(description="Which way the lever moves.")
+    feasible: bool = Field(description="Such a value lies within the lever's range.")
+
+
+class LeverAnswer(_Output):
+    lever: LeverLabel
+    field: str = Field(
+        description="The case field it moves (rail.damping: a common factor on "
+        "rail.vertical.damping and rail.lateral.damping; wheel.modes.K.damping for a mode of "
+        "wheel.modes)."
+    )
+    current: float = Field(
+        description="The case's value: wheel damping [N·s/m]; the rail damping factor, 1 [-]; "
+        "the creep curve's local slope at ξ_o per critical creep, ξ_c dμ/dξ, the unit of k_z2 "
+        "in (15) [-]; static friction [-]; angle of attack [rad]; contact angle [rad]; "
+        "rolling speed [m/s]."
+    )
+    threshold: float | None = Field(
+        description="The value nearest the case's at which the verdict's growth rate reaches "
+        "zero, every other field held: for a squealing case the first value without squeal, "
+        "for a quiet one the first with it (the margin); null where none lies within range."
+    )
+    change: float | None = Field(
+        description="(threshold − current) / |current|, the rank's key [-]; null without a "
+        "threshold or where the current value is 0."
+    )
+    direction: Direction | None = Field(description="Which way the lever moves to its threshold.")
+    feasible: bool = Field(description="A threshold lies within the lever's range.")
+    spl_after: float | None = Field(
+        description="The SPL at the threshold [dB]; null where it does not squeal there (a "
+        "squealing case's threshold) or (23) gives no level."
+    )
+    range: list[float | None] = Field(
+        description="The range searched: the field's valid range (for the rail damping, the "
+        "factors keeping both dampings in theirs; for the sliding slope, those keeping the "
+        "slip slope positive; empty (nulls) where ξ_o ≤ ξ_c)."
+    )
+    target: LeverTarget | None = Field(
+        default=None, description="With ?target_spl: where the SPL falls to the target."
+    )
+
+
+class MitigationFields(_Output):
+    squeal: bool = Field(description="The verdict of /predict.")
+    kind: Literal["mitigation", "margin"] = Field(
+        description="mitigation: the case squeals and each threshold stops it; margin: it is "
+        "quiet and each threshold is how far the lever can move before squeal starts."
+    )
+    growth_rate: float = Field(description="The verdict's growth rate, as /predict [1/s].")
+    spl: float | None = Field(description="The case's SPL, as /predict [dB].")
+    frequency: float | None = Field(description="The fastest exponent's frequency [Hz].")
+    levers: list[LeverAnswer] = Field(
+        description="Every lever, ranked: by |change| (the least first), then those whose "
+        "own value is zero by their absolute change, then those without a threshold."
+    )
+    optimum: Optimum = Field(description="The closed-form optima of /stability.")
+
+
+class WheelModeMitigation(MitigationFields):
+    """One wheel mode's levers."""
+
+    index: int = Field(description="The mode's 1-based position in wheel.modes.")
+    label: str | None = Field(description="The mode's label, where it gives one.")
+
+
+class _CaseId(_Output):
+    id: str | None = Field(
+        default=None, description="The case's id, where the case gives one (absent otherwise)."
+    )
+
+
+class Mitigation(MitigationFields, _CaseId):
+    """The /mitigate answer: the levers of the case (of its dominant wheel mode), and for a
+    wheel given as wheel.modes every mode's."""
+
+    wheel_mode: int | None = Field(
+        default=None,
+        description="For a wheel given as wheel.modes: the 1-based index of the dominant mode, "
+        "whose levers the fields above are (absent otherwise). A change stops the wheel's "
+        "squeal where it stops every squealing mode's: see wheel_modes.",
+    )
+    wheel_modes: list[WheelModeMitigation] | None = Field(
+        default=None, description="Every mode's levers, in order (absent for a single mode)."
+    )
+
+
 class Readiness(_Output):
     status: Literal["ready"]
     workers_ready_at: str = Field(description="When a worker had its kernel loaded.")
@@ -939,6 +1045,13 @@ class RowError(_Output):
 
 class BatchResponse(_Output):
     results: list[Prediction | RowError] = Field(
+        description="One per case, in order; with ?on_error=report a row that failed is a "
+        "RowError in its place."
+    )
+
+
+class MitigationBatchResponse(_Output):
+    results: list[Mitigation | RowError] = Field(
         description="One per case, in order; with ?on_error=report a row that failed is a "
         "RowError in its place."
     )
@@ -1070,3 +1183,14 @@ def _quantities(
 BOUNDS: dict[str, dict[str, float]] = {}
 #: Unit and allowed interval of every physical number of a case or a simulation request.
 QUANTITIES: dict[str, tuple[str, str]] = _quantities(SimulationRequest, "", BOUNDS)
+#: A target SPL (/mitigate's query) [dB]: its range, and its unit in the 422 of a value outside.
+TARGET_SPL_RANGE = (0.0, 200.0)
+QUANTITIES["query.target_spl"] = ("dB", f"[{TARGET_SPL_RANGE[0]:g}, {TARGET_SPL_RANGE[1]:g}]")
+
+
+def valid_range(path: str) -> tuple[float, float]:
+    """A field's valid range (its BOUNDS), an open end moved in by one float."""
+    b = BOUNDS[path]
+    low = math.nextafter(b["gt"], math.inf) if "gt" in b else b.get("ge", -math.inf)
+    high = math.nextafter(b["lt"], -math.inf) if "lt" in b else b.get("le", math.inf)
+    return low, high

@@ -63,6 +63,38 @@ def test_exponents_are_the_eigenvalues_of_the_state_matrix(batch: str) -> None:
         assert stiffness.mean() > 0.2  # the batch does exercise stiffness coupling
 
 
+def test_heavily_damped_exponents_are_the_eigenvalues_of_the_state_matrix() -> None:
+    # Dampers far beyond a case's own (the mitigation levers' far ends): the closed-form
+    # starts are far from the roots and some modes are overdamped (real roots), which the
+    # roots from the uncoupled modes' starts, or the state matrix, give.
+    rng = np.random.default_rng(23)
+    base = random_cases(rng, 3000)
+    factor = np.exp(rng.uniform(0.0, np.log(450.0), 3000))
+    cases = replace(
+        base,
+        wheel_damping=np.exp(rng.uniform(np.log(10.0), np.log(1e6), 3000)),
+        rail_vertical_damping=base.rail_vertical_damping * factor,
+        rail_lateral_damping=base.rail_lateral_damping * factor,
+        rolling_speed=np.exp(rng.uniform(np.log(0.1), np.log(150.0), 3000)),
+    )
+    op = linearise(cases).operating_point
+    eig = _state_eigenvalues(op.mass, op.damping, op.stiffness)
+    s = op.exponents
+    finite = np.isfinite(s).all(axis=1)
+    assert finite.mean() > 0.99
+    eig, s = eig[finite], s[finite]
+    distance = np.abs(eig[:, :, None] - s[:, None, :]).min(axis=1)
+    assert (distance <= 1e-8 * np.abs(eig).max(axis=1)[:, None]).all()
+    # Where every root is oscillatory, the verdict's is the fastest of all four (an
+    # overdamped mode's exponent is its root nearest the mode's start).
+    real = (np.abs(eig.imag) <= 1e-9 * np.abs(eig)).any(axis=1)
+    fastest = op.pick(op.growth_rates)[finite]
+    scale = np.abs(eig).max(axis=1)
+    close = np.abs(fastest - eig.real.max(axis=1)) <= 1e-8 * scale
+    assert close[~real].all()
+    assert real.mean() > 0.05  # the batch does reach overdamped modes
+
+
 def test_de_beer_slope_is_the_derivative_of_the_curve() -> None:
     xi = np.concatenate([np.linspace(1e-4, 0.05, 400), -np.linspace(1e-4, 0.05, 50)])
     args = (0.478, 2.733e5, 1000.0, 17.8)

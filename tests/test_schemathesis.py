@@ -4,6 +4,7 @@ justifies (cross-field checks a JSON Schema cannot state)."""
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
@@ -41,6 +42,8 @@ JUSTIFIED = (
             "POST /predict",
             "POST /predict/batch",
             "POST /stability",
+            "POST /mitigate",
+            "POST /mitigate/batch",
             "POST /simulate",
             "Stateful tests",  # the same bodies, reached through links
         )
@@ -53,14 +56,22 @@ JUSTIFIED = (
             "POST /predict",
             "POST /predict/batch",
             "POST /stability",
+            "POST /mitigate",
+            "POST /mitigate/batch",
             "POST /simulate",
         )
     ),
     # ?on_error=report answers 200 for a batch whose cases break the schema: each bad case is
     # reported in its place (issue 10's partial results).
-    ("POST /predict/batch", "ST201", re.compile(r"on_error=report")),
+    *(
+        (operation, "ST201", re.compile(r"on_error=report"))
+        for operation in ("POST /predict/batch", "POST /mitigate/batch")
+    ),
     # A CSV body is a string to the schema; its header names the fields.
-    ("POST /predict/batch", "ST202", re.compile(r"Content-Type: text/csv")),
+    *(
+        (operation, "ST202", re.compile(r"Content-Type: text/csv"))
+        for operation in ("POST /predict/batch", "POST /mitigate/batch")
+    ),
     # So is a stream's, CSV or NDJSON: its header or its lines name the fields.
     ("POST /predict/stream", "ST202", re.compile(r"Content-Type: (text/csv|application/x-ndjson)")),
     # A risk analysis's uncertain fields are named by keys the schema cannot list (case
@@ -122,4 +133,7 @@ def test_schemathesis_finds_nothing_unjustified(tmp_path: Path) -> None:
         )
     ]
     assert not unjustified, report[-6000:]
-    assert re.search(r"Tested: (\d+)", report) and "Selected: 15/15" in report
+    # Every operation of the committed spec was tested.
+    operations = sum(len(methods) for methods in json.loads(SPEC.read_text())["paths"].values())
+    assert f"Selected: {operations}/{operations}" in report
+    assert f"Tested: {operations}" in report

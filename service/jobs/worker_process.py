@@ -61,9 +61,8 @@ def load_kernels(engine: bool = True) -> float:
         simulate_batch(CaseBatch.from_case(MEEHAN2020, contact_angle=[0.0, 0.1]), duration=1e-3)
         # The analytical loop over the cores, compiled here rather than by a first large
         # batch (a minute on a fresh cache).
-        from domain.prediction import PARALLEL_THRESHOLD
-
         from domain.mitigation import PARALLEL_THRESHOLD as MITIGATION_THRESHOLD
+        from domain.prediction import PARALLEL_THRESHOLD
 
         n = PARALLEL_THRESHOLD
         predict(CaseBatch.from_case(MEEHAN2020, contact_angle=np.linspace(0.0, 0.3, n)))

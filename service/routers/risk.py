@@ -10,6 +10,7 @@ from fastapi.responses import Response
 from starlette.concurrency import run_in_threadpool
 
 from service import risk_request
+from service.flat_rows import flat_csv
 from service.http_io import CSV, JSON, media_type, read_body, wants
 from service.openapi_spec import problem_responses, request_body
 from service.schemas import Risk, RiskBatchRequest, RiskBatchResponse, RiskRequest
@@ -63,5 +64,5 @@ async def risk_batch(request: Request, sensitivity: bool = _SENSITIVITY) -> Any:
         risk_request.risk_batch, body, sensitivity, settings.max_batch_cases
     )
     if wants(request, JSON) == CSV:
-        return Response(risk_request.flat_rows(answers), media_type=CSV)
+        return Response(flat_csv(answers), media_type=CSV)
     return {"results": answers}

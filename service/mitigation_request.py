@@ -1,0 +1,275 @@
+"""POST /mitigate and /mitigate/batch: cases to the domain's lever thresholds
+(:mod:`domain.mitigation`) and back, each lever ranked by the change it needs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import msgspec
+import numpy as np
+
+from domain.mitigation import Lever, Thresholds, lever_thresholds
+from domain.prediction import SquealPrediction, predict
+from domain.stability import stability_analysis
+from domain.wheel_modes import dominant_modes
+from service.batch_rows import CaseRows, read_batch, read_case
+from service.case_input import WheelRows
+from service.flat_rows import flat_csv
+from service.responses import encode, optimum_columns, require_computed
+from service.schemas import (
+    LeverAnswer,
+    LeverTarget,
+    Mitigation,
+    Optimum,
+    WheelModeMitigation,
+    valid_range,
+)
+from service.struct_models import struct_for
+
+#: Each lever's name in an answer and the case field it moves (the rail damping factor
+#: multiplies both of the rail's dampings).
+LEVER_FIELDS: dict[Lever, tuple[str, str]] = {
+    Lever.WHEEL_DAMPING: ("wheel_damping", "wheel.damping"),
+    Lever.RAIL_DAMPING: ("rail_damping", "rail.damping"),
+    Lever.SLIDING_SLOPE: ("sliding_slope", "creep.sliding_slope"),
+    Lever.STATIC_FRICTION: ("static_friction", "creep.static_friction"),
+    Lever.ANGLE_OF_ATTACK: ("angle_of_attack", "operation.angle_of_attack"),
+    Lever.CONTACT_ANGLE: ("contact_angle", "contact.angle"),
+    Lever.ROLLING_SPEED: ("rolling_speed", "operation.rolling_speed"),
+}
+
+
+def _bounds() -> dict[Lever, tuple[float, float]]:
+    """Each lever's range: its field's valid range (the rail's dampings' for the factor)."""
+    vertical, lateral = valid_range("rail.vertical.damping"), valid_range("rail.lateral.damping")
+    return {
+        Lever.WHEEL_DAMPING: valid_range("wheel.damping"),
+        Lever.RAIL_DAMPING: (max(vertical[0], lateral[0]), min(vertical[1], lateral[1])),
+        Lever.SLIDING_SLOPE: valid_range("creep.sliding_slope"),
+        Lever.STATIC_FRICTION: valid_range("creep.static_friction"),
+        Lever.ANGLE_OF_ATTACK: valid_range("operation.angle_of_attack"),
+        Lever.CONTACT_ANGLE: valid_range("contact.angle"),
+        Lever.ROLLING_SPEED: valid_range("operation.rolling_speed"),
+    }
+
+
+BOUNDS = _bounds()
+
+
+#: Directions by code: 0 no change, 1 raise, 2 lower, 3 no value.
+_DIRECTIONS = ("none", "raise", "lower", None)
+_Lever = struct_for(LeverAnswer, omit_defaults=True)
+_Target = struct_for(LeverTarget)
+_Optimum = struct_for(Optimum)
+_Mitigation = struct_for(Mitigation, omit_defaults=True)
+_Mode = struct_for(WheelModeMitigation)
+
+
+def _direction(to: np.ndarray[Any, Any], current: np.ndarray[Any, Any]) -> list[list[int]]:
+    code = np.where(to > current, 1, np.where(to < current, 2, 0))
+    found: list[list[int]] = np.where(np.isnan(to), 3, code).tolist()
+    return found
+
+
+def _relative(to: np.ndarray[Any, Any], current: np.ndarray[Any, Any]) -> Any:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return (to - current) / np.abs(current)
+
+
+@dataclass(frozen=True)
+class _Levers:
+    """Every lever of every row as lists (NaN for null: the encoder writes it so), ready to
+    place in answers."""
+
+    current: list[list[float]]
+    threshold: list[list[float]]
+    change: list[list[float]]
+    direction: list[list[int]]
+    feasible: list[list[bool]]
+    level: list[list[float]]
+    low: list[list[float]]
+    high: list[list[float]]
+    order: list[list[int]]  #: each row's levers, ranked
+    target: list[Any] | None  #: each row's and lever's LeverTarget struct
+
+
+def _levers(t: Thresholds) -> _Levers:
+    change = _relative(t.threshold, t.current)
+    # Ranked by the relative change; a lever whose own value is zero by its absolute change,
+    # after those; a lever without a threshold last, in the order of the levers.
+    key = np.where(np.isfinite(change), np.abs(change), np.inf)
+    key2 = np.where(np.isfinite(t.threshold), np.abs(t.threshold - t.current), np.inf)
+    position = np.broadcast_to(np.arange(len(t.levers)), key.shape)
+    order = np.lexsort((position, key2, key))
+    targets = None
+    if not np.isnan(t.target).all():
+        targets = [
+            [
+                _Target(value=v, change=c, direction=_DIRECTIONS[d], feasible=v == v)
+                for v, c, d in zip(*row, strict=True)
+            ]
+            for row in zip(
+                t.target.tolist(),
+                _relative(t.target, t.current).tolist(),
+                _direction(t.target, t.current),
+                strict=True,
+            )
+        ]
+    return _Levers(
+        current=t.current.tolist(),
+        threshold=t.threshold.tolist(),
+        change=change.tolist(),
+        direction=_direction(t.threshold, t.current),
+        feasible=np.isfinite(t.threshold).tolist(),
+        level=t.level_after.tolist(),
+        low=t.low.tolist(),
+        high=t.high.tolist(),
+        order=order.tolist(),
+        target=targets,
+    )
+
+
+#: Each lever's name and field, by its position in :data:`BOUNDS`.
+_NAMES = [LEVER_FIELDS[lever] for lever in BOUNDS]
+
+
+def _lever_answers(v: _Levers, row: int, mode: int | None) -> list[Any]:
+    current, threshold, change = v.current[row], v.threshold[row], v.change[row]
+    direction, feasible, level = v.direction[row], v.feasible[row], v.level[row]
+    low, high = v.low[row], v.high[row]
+    targets = v.target[row] if v.target is not None else None
+    answers = []
+    for k in v.order[row]:
+        name, field = _NAMES[k]
+        if mode is not None and field == "wheel.damping":
+            field = f"wheel.modes.{mode}.damping"
+        answer = _Lever(
+            lever=name,
+            field=field,
+            current=current[k],
+            threshold=threshold[k],
+            change=change[k],
+            direction=_DIRECTIONS[direction[k]],
+            feasible=feasible[k],
+            spl_after=level[k],
+            range=[low[k], high[k]],
+        )
+        if targets is not None:
+            answer.target = targets[k]
+        answers.append(answer)
+    return answers
+
+
+@dataclass(frozen=True)
+class _Rows:
+    """What the answers of a batch's rows are made of."""
+
+    squeal: list[bool]
+    growth_rate: list[float]
+    spl: list[float]
+    frequency: list[float]
+    optimum: dict[str, list[float]]
+    levers: _Levers
+
+    def fields(self, row: int, mode: int | None) -> dict[str, Any]:
+        squeal = self.squeal[row]
+        return {
+            "squeal": squeal,
+            "kind": "mitigation" if squeal else "margin",
+            "growth_rate": self.growth_rate[row],
+            "spl": self.spl[row],
+            "frequency": self.frequency[row],
+            "levers": _lever_answers(self.levers, row, mode),
+            "optimum": _Optimum(**{k: v[row] for k, v in self.optimum.items()}),
+        }
+
+
+def _case_answer(r: _Rows, case: int, case_id: str | None, wheels: WheelRows | None) -> Any:
+    if wheels is None or not wheels.given[case]:
+        answer = _Mitigation(**r.fields(case if wheels is None else wheels.starts[case], None))
+    else:
+        start, count = wheels.starts[case], wheels.counts[case]
+        growth = np.asarray(r.growth_rate[start : start + count])
+        dominant = start + int(dominant_modes(growth, [count])[0])
+        modes = [
+            _Mode(index=r_ - start + 1, label=wheels.labels[r_], **r.fields(r_, r_ - start))
+            for r_ in range(start, start + count)
+        ]
+        answer = _Mitigation(
+            **r.fields(dominant, dominant - start),
+            wheel_mode=dominant - start + 1,
+            wheel_modes=modes,
+        )
+    if case_id is not None:
+        answer.id = case_id
+    return answer
+
+
+def _answers(
+    rows: CaseRows, target_spl: float | None, p: SquealPrediction | None = None
+) -> list[Any]:
+    """The answers of a batch's good rows, in their order (``p``: their prediction, where
+    it is made already)."""
+    assert rows.batch is not None and rows.merged is not None
+    if p is None:
+        p = predict(rows.batch)
+    r = _Rows(
+        squeal=p.squeal.tolist(),
+        growth_rate=p.growth_rate.tolist(),
+        spl=p.spl.tolist(),
+        frequency=p.frequency.tolist(),
+        optimum=optimum_columns(stability_analysis(rows.batch)),
+        levers=_levers(lever_thresholds(rows.batch, BOUNDS, target_spl)),
+    )
+    wheels = rows.merged.wheels
+    return [_case_answer(r, j, rows.ids[i], wheels) for j, i in enumerate(rows.rows)]
+
+
+def mitigate(body: bytes, target_spl: float | None) -> Any:
+    """The answer of a POST /mitigate body (the Mitigation schema); a 422 for a case the
+    domain cannot compute."""
+    rows = read_case(body)
+    assert rows.batch is not None and rows.merged is not None  # one case: good or a problem
+    p = predict(rows.batch)
+    require_computed(p, "", rows.merged.wheels)
+    return _answers(rows, target_spl, p)[0]
+
+
+def mitigate_batch(
+    body: bytes, csv: bool, limit: int, report: bool, target_spl: float | None
+) -> list[Any]:
+    """The answers of a POST /mitigate/batch body (JSON or CSV cases), one per request row:
+    every good row's levers from one domain call, each bad row's ``{id, error}`` in its place
+    with ``report`` (without, the request's 422)."""
+    rows = read_batch(body, csv, limit, report)
+    placed: list[Any] = [None] * rows.size
+    p = None
+    if rows.batch is not None:
+        p = predict(rows.batch)
+        rows, again = rows.computed(p, report)
+        p = None if again else p
+    if rows.batch is not None:
+        for i, answer in zip(rows.rows, _answers(rows, target_spl, p), strict=True):
+            placed[i] = answer
+    for i, problem in rows.errors.items():
+        placed[i] = {"id": rows.ids[i], "error": problem}
+    return placed
+
+
+def csv_answers(answers: list[Any]) -> bytes:
+    """The answers as CSV, a row per case: each lever's fields under its name
+    (``wheel_damping.threshold``) with its ``rank`` (1 the least change), the optimum's
+    under ``optimum.``; a bad row's problem in ``error``. A wheel of several modes is
+    answered by its dominant mode (``wheel_mode``)."""
+    rows = []
+    # Through JSON, so that a NaN is the null the JSON answer has (an empty cell).
+    for answer in msgspec.json.decode(encode(answers)):
+        if "error" in answer:
+            rows.append({"id": answer.get("id"), "error": answer["error"]["detail"]})
+            continue
+        flat = {k: v for k, v in answer.items() if k not in ("levers", "wheel_modes")}
+        for rank, lever in enumerate(answer["levers"], start=1):
+            flat[lever["lever"]] = {"rank": rank} | {k: v for k, v in lever.items() if k != "lever"}
+        rows.append(flat)
+    return flat_csv(rows)
