@@ -79,3 +79,31 @@ MAX_THREADS: int = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
 #: its own thread instead (:func:`domain.prediction.predict`) or waits for it
 #: (:func:`domain.simulation.simulate_batch`).
 PARALLEL_LOCK = threading.Lock()
+
+
+def run_batch(
+    parallel: Callable[..., None],
+    serial: Callable[..., None],
+    cases: int,
+    threshold: int,
+    workers: int | None,
+    *args: Any,
+) -> None:
+    """Run a batch loop over every core (``parallel``, a :func:`parallel_kernel`) where the
+    batch has at least ``threshold`` cases, ``workers`` (default: every core) allows more
+    than one thread and no other parallel kernel runs (:data:`PARALLEL_LOCK`); else in the
+    calling thread (``serial``), which never starts numba's thread pool (a process that forks
+    afterwards must not have started it)."""
+    threads = MAX_THREADS if workers is None else workers
+    if cases >= threshold and threads > 1 and PARALLEL_LOCK.acquire(blocking=False):
+        try:
+            previous = numba.get_num_threads()
+            numba.set_num_threads(min(threads, MAX_THREADS))
+            try:
+                parallel(*args)
+            finally:
+                numba.set_num_threads(previous)  # the calling thread's setting, as it was
+        finally:
+            PARALLEL_LOCK.release()
+    else:
+        serial(*args)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import IntEnum
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -31,7 +32,7 @@ from numpy.typing import NDArray
 from domain import columns
 from domain.arrays import Array
 from domain.batch import CaseBatch, Columns
-from domain.compiled import MAX_THREADS, PARALLEL_LOCK, equation, kernel, parallel_kernel
+from domain.compiled import equation, kernel, parallel_kernel, run_batch
 from domain.linearisation import linearise_case
 from domain.operating_point import fastest
 from domain.prediction import Unpredictable, predict_one
@@ -217,33 +218,29 @@ def _point(start: float, end: float, k: int) -> float:
     return start + (end - start) * t
 
 
+class _Search(NamedTuple):
+    """One lever of one case, searched for one objective's root."""
+
+    row: Array  #: the case as moved: a work row
+    base: Array  #: the case
+    lever: int
+    axial: bool  #: the wheel mode's angle follows the contact angle
+    creepage: float  #: ξ_o of the case [-]
+    friction: float  #: μ(ξ_o) of its creep curve [-]
+    objective: int  #: an :class:`Objective`
+    target: float  #: the target SPL of Objective.LEVEL [dB]
+
+
 @equation
-def _excess_at(
-    row: Array,
-    base: Array,
-    lever: int,
-    value: float,
-    axial: bool,
-    creepage: float,
-    friction: float,
-    objective: int,
-    target: float,
-) -> float:
+def _excess_at(s: _Search, value: float) -> float:
     """:func:`_excess` of the case with the lever at ``value``."""
-    _set(row, base, lever, value, axial, creepage, friction)
-    return _excess(row, objective, target)
+    _set(s.row, s.base, s.lever, value, s.axial, s.creepage, s.friction)
+    return _excess(s.row, s.objective, s.target)
 
 
 @equation
 def _refine(
-    row: Array,
-    base: Array,
-    lever: int,
-    axial: bool,
-    creepage: float,
-    friction: float,
-    objective: int,
-    target: float,
+    s: _Search,
     positive: bool,
     lo: float,
     f_lo: float,
@@ -270,7 +267,7 @@ def _refine(
             y = hi - f_hi * (hi - lo) / (f_hi - f_lo)
             if min(lo, hi) < y < max(lo, hi):
                 x = y
-        f = _excess_at(row, base, lever, x, axial, creepage, friction, objective, target)
+        f = _excess_at(s, x)
         if math.isnan(f) or (f > 0) == positive:
             lo, f_lo = x, f
             if last == -1:
@@ -286,14 +283,7 @@ def _refine(
 
 @equation
 def _probe(
-    row: Array,
-    base: Array,
-    lever: int,
-    axial: bool,
-    creepage: float,
-    friction: float,
-    objective: int,
-    target: float,
+    s: _Search,
     positive: bool,
     a: float,
     b: float,
@@ -308,7 +298,7 @@ def _probe(
     for _ in range(PROBES):
         far = c if abs(c - b) > abs(b - a) else a
         x = b + GOLDEN_SECTION * (far - b)
-        f = _excess_at(row, base, lever, x, axial, creepage, friction, objective, target)
+        f = _excess_at(s, x)
         if math.isnan(f):
             break
         if (f > 0) != positive:
@@ -329,14 +319,7 @@ def _probe(
 
 @equation
 def _nearest(
-    row: Array,
-    base: Array,
-    lever: int,
-    axial: bool,
-    creepage: float,
-    friction: float,
-    objective: int,
-    target: float,
+    s: _Search,
     start: float,
     low: float,
     high: float,
@@ -372,7 +355,7 @@ def _nearest(
         done = abs(prev - start) >= best_distance
         f = math.nan
         if not done:
-            f = _excess_at(row, base, lever, v, axial, creepage, friction, objective, target)
+            f = _excess_at(s, v)
             lo, f_lo, hi, f_hi = prev, f_prev, v, f
             other = not math.isnan(f) and (f > 0) != positive
             if (
@@ -383,18 +366,12 @@ def _nearest(
                 and sign * f_prev < sign * f_before
                 and sign * f_prev < sign * f
             ):
-                x, f_x = _probe(
-                    row, base, lever, axial, creepage, friction, objective, target, positive,
-                    before, prev, f_prev, v,
-                )  # fmt: skip
+                x, f_x = _probe(s, positive, before, prev, f_prev, v)
                 if not math.isnan(x):
                     other = True
                     lo, f_lo, hi, f_hi = before, f_before, x, f_x
             if other:
-                r = _refine(
-                    row, base, lever, axial, creepage, friction, objective, target,
-                    positive, lo, f_lo, hi, f_hi, scale,
-                )  # fmt: skip
+                r = _refine(s, positive, lo, f_lo, hi, f_hi, scale)
                 if abs(r - start) < best_distance:
                     best, best_distance = r, abs(r - start)
                 done = True
@@ -441,10 +418,10 @@ def _case_thresholds(
         lever = levers[k]
         start = _value(base, lever, slope)
         low, high = _range(base, lever, lows[k], highs[k], creepage, friction)
-        t = _nearest(
-            row, base, lever, axial, creepage, friction, Objective.GROWTH, 0.0, start, low,
-            high, g0,
-        )  # fmt: skip
+        growth_search = _Search(
+            row, base, lever, axial, creepage, friction, Objective.GROWTH.value, 0.0
+        )
+        t = _nearest(growth_search, start, low, high, g0)
         _restore(row, base)
         level = math.nan
         if math.isfinite(t):
@@ -456,10 +433,10 @@ def _case_thresholds(
         if f_level <= 0:  # at or below the target already
             reached = start
         elif f_level > 0:
-            reached = _nearest(
-                row, base, lever, axial, creepage, friction, Objective.LEVEL, target, start,
-                low, high, f_level,
-            )  # fmt: skip
+            level_search = _Search(
+                row, base, lever, axial, creepage, friction, Objective.LEVEL.value, target
+            )
+            reached = _nearest(level_search, start, low, high, f_level)
             _restore(row, base)
         out[0, i, k] = start
         out[1, i, k] = low
@@ -556,17 +533,18 @@ def lever_thresholds(
     targets = np.broadcast_to(
         np.asarray(np.nan if target_spl is None else target_spl, dtype=float), (n,)
     ).copy()
-    threads = MAX_THREADS if workers is None else workers
-    if n >= PARALLEL_THRESHOLD and threads > 1 and PARALLEL_LOCK.acquire(blocking=False):
-        try:
-            previous = numba.get_num_threads()
-            numba.set_num_threads(min(threads, MAX_THREADS))
-            try:
-                _thresholds_parallel(c, kinds, lows, highs, targets, growth, out)
-            finally:
-                numba.set_num_threads(previous)
-        finally:
-            PARALLEL_LOCK.release()
-    else:
-        _thresholds(c, kinds, lows, highs, targets, growth, out)
+    run_batch(
+        _thresholds_parallel,
+        _thresholds,
+        n,
+        PARALLEL_THRESHOLD,
+        workers,
+        c,
+        kinds,
+        lows,
+        highs,
+        targets,
+        growth,
+        out,
+    )
     return Thresholds(levers, growth, *out)

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from domain import amplitude, columns, coupling
 from domain.arrays import Array
 from domain.batch import CaseBatch, Columns
-from domain.compiled import MAX_THREADS, PARALLEL_LOCK, equation, kernel, parallel_kernel
+from domain.compiled import equation, kernel, parallel_kernel, run_batch
 from domain.coupling import Regime
 from domain.linearisation import CaseLinearisation, linearise_case, linearise_row
 from domain.operating_point import fastest
@@ -640,19 +640,16 @@ def predict(case: CaseBatch, workers: int | None = None) -> SquealPrediction:
     n = math.prod(shape)
     out = np.empty((len(_Real), n))
     codes = np.empty((len(_Code), n), dtype=np.int8)
-    threads = MAX_THREADS if workers is None else workers
-    if n >= PARALLEL_THRESHOLD and threads > 1 and PARALLEL_LOCK.acquire(blocking=False):
-        try:
-            previous = numba.get_num_threads()
-            numba.set_num_threads(min(threads, MAX_THREADS))
-            try:
-                _predict_rows_parallel(case.columns(), out, codes)
-            finally:
-                numba.set_num_threads(previous)  # the calling thread's setting, as it was
-        finally:
-            PARALLEL_LOCK.release()
-    else:
-        _predict_rows(case.columns(), out, codes)
+    run_batch(
+        _predict_rows_parallel,
+        _predict_rows,
+        n,
+        PARALLEL_THRESHOLD,
+        workers,
+        case.columns(),
+        out,
+        codes,
+    )
     R, K = _Real, _Code
     # One reshape for all rows: a batch of one pays for the Python around the loop, not for
     # the loop (2.9 µs of about 20).

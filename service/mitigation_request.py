@@ -269,7 +269,9 @@ def csv_answers(answers: list[Any]) -> bytes:
             rows.append({"id": answer.get("id"), "error": answer["error"]["detail"]})
             continue
         flat = {k: v for k, v in answer.items() if k not in ("levers", "wheel_modes")}
-        for rank, lever in enumerate(answer["levers"], start=1):
-            flat[lever["lever"]] = {"rank": rank} | {k: v for k, v in lever.items() if k != "lever"}
+        ranked = {lever["lever"]: (rank, lever) for rank, lever in enumerate(answer["levers"], 1)}
+        for name, _ in LEVER_FIELDS.values():  # the columns in one order, whatever the ranks
+            rank, lever = ranked[name]
+            flat[name] = {"rank": rank} | {k: v for k, v in lever.items() if k != "lever"}
         rows.append(flat)
     return flat_csv(rows)

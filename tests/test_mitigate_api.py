@@ -9,13 +9,13 @@ import csv
 import io
 import json
 import math
-from typing import Any
+from typing import Any, get_args
 
 import httpx
 import pytest
 
 from domain.parameters import MEEHAN2020
-from service.schemas import Mitigation, MitigationBatchResponse
+from service.schemas import LeverLabel, Mitigation, MitigationBatchResponse
 
 pytestmark = pytest.mark.anyio
 
@@ -183,6 +183,10 @@ async def test_a_batch_answers_each_case_as_mitigate(client: httpx.AsyncClient) 
     assert response.headers["content-type"].startswith("text/csv")
     rows = list(csv.DictReader(io.StringIO(response.text)))
     assert [r["id"] for r in rows] == ["a", "b", "c"]
+    # The levers' columns in one order, whatever each row's ranks.
+    header = response.text.splitlines()[0].split(",")
+    ranks = [c.removesuffix(".rank") for c in header if c.endswith(".rank")]
+    assert ranks == list(get_args(LeverLabel))
     assert all(next(iter(result)) == "id" for result in batch["results"])
     for row, result in zip(rows, batch["results"], strict=True):
         for rank, lever in enumerate(result["levers"], start=1):
