@@ -27,7 +27,7 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from domain import columns
 from domain.arrays import Array
@@ -36,6 +36,7 @@ from domain.compiled import equation, kernel, parallel_kernel, run_batch
 from domain.linearisation import linearise_case
 from domain.operating_point import fastest
 from domain.prediction import Unpredictable, predict_one
+from domain.wheel_modes import mode_starts
 
 
 class Lever(IntEnum):
@@ -68,9 +69,9 @@ SCAN_GROWTH = 1.25
 #: without crossing it: they narrow the probed interval to 0.618^12, 1/300 of it.
 PROBES = 12
 GOLDEN_SECTION = (3.0 - math.sqrt(5.0)) / 2.0
-#: Most iterations narrowing a bracket; the safeguard's bisections alone would narrow it by
-#: 2^-64, so the tolerance ends it first.
-MAX_REFINEMENTS = 64
+#: Most iterations narrowing a bracket: at least every other one bisects, so that 50
+#: bisections alone narrow it by 2^-50, and the tolerance ends it first.
+MAX_REFINEMENTS = 100
 #: A bracket is narrow enough at this fraction of its end's magnitude plus the same fraction
 #: of the lever's range (for a threshold at zero).
 RELATIVE_TOLERANCE = 1e-13
@@ -81,10 +82,10 @@ PARALLEL_THRESHOLD = 16
 
 @kernel  # called, not inlined: the loops call it from many places
 def operating_point_of(row: Array) -> tuple[float, float, float, float]:
-    """The verdict's growth rate [1/s] of one case given as a column of a batch block (the
-    fields in the order of :mod:`domain.columns`), Re s of the fastest exponent at the
-    operating point as :func:`domain.prediction.predict_case` takes it; with ξ_o [-], μ(ξ_o)
-    and dμ/dξ at ξ_o of the case's creep curve [-]."""
+    """The verdict's growth rate [1/s] of one case given as a row of fields (in the order of
+    :mod:`domain.columns`), Re s of the fastest exponent at the operating point as
+    :func:`domain.prediction.predict_case` takes it (NaN where the case has no prediction);
+    with ξ_o [-], μ(ξ_o) and dμ/dξ at ξ_o of the case's creep curve [-]."""
     lin = linearise_case(
         row[columns.WHEEL_MASS],
         row[columns.WHEEL_DAMPING],
@@ -109,6 +110,14 @@ def operating_point_of(row: Array) -> tuple[float, float, float, float]:
         row[columns.ROLLING_SPEED],
     )
     growth = fastest(lin.steady.exponents)[0].real
+    # No verdict where the case has no prediction (Unpredictable): a statically divergent
+    # structure, a steady state diverging without oscillating, μ(ξ_o) < 0.
+    if (
+        lin.modes.statically_divergent
+        or lin.steady.exponents.non_oscillatory
+        or lin.steady.friction < 0
+    ):
+        growth = math.nan
     return growth, lin.nominal_creepage, lin.steady.friction, lin.steady.creep_slope
 
 
@@ -125,13 +134,30 @@ def level_of(row: Array) -> tuple[bool, float, int]:
 
 
 @equation
-def _excess(row: Array, objective: int, target: float) -> float:
-    """Positive on the side of the lever where the case squeals (GROWTH) or is louder than
-    ``target`` (LEVEL); NaN where it cannot be said. A squealing case without a level
-    (docs/MODEL.md §5) counts as louder than any target."""
-    if objective == Objective.GROWTH:
-        return operating_point_of(row)[0]
-    squeal, spl, unpredictable = level_of(row)
+def _dominant(rows: Array) -> tuple[float, int]:
+    """A wheel's verdict over its modes (the rows): the largest growth rate [1/s] and its
+    row, the first of equal ones (:func:`domain.wheel_modes.dominant_modes`); NaN where a
+    mode has no prediction (then neither has the wheel)."""
+    best, at = -math.inf, 0
+    for j in range(rows.shape[0]):
+        g = operating_point_of(rows[j])[0]
+        if math.isnan(g):
+            return math.nan, 0
+        if g > best:
+            best, at = g, j
+    return best, at
+
+
+@equation
+def _excess(rows: Array, objective: int, target: float) -> float:
+    """Positive on the side of the lever where the wheel squeals (GROWTH: its largest growth
+    rate) or is louder than ``target`` (LEVEL: its dominant mode's SPL); NaN where it cannot
+    be said. A squealing wheel without a level (docs/MODEL.md §5) counts as louder than any
+    target."""
+    growth, at = _dominant(rows)
+    if objective == Objective.GROWTH or math.isnan(growth):
+        return growth
+    squeal, spl, unpredictable = level_of(rows[at])
     if unpredictable != Unpredictable.NONE:
         return math.nan
     if not squeal:
@@ -140,40 +166,45 @@ def _excess(row: Array, objective: int, target: float) -> float:
 
 
 @equation
-def _value(base: Array, lever: int, slope: float) -> float:
-    """The case's own value of a lever: its field, 1 for the rail damping factor, and the
-    creep curve's slope at the operating point per critical creep for the sliding slope."""
+def _value(base: Array, lever: int, slope: float, dominant: int) -> float:
+    """The wheel's own value of a lever: its field (the wheel damping of its dominant mode),
+    1 for the rail damping factor, and the creep curve's slope at the operating point per
+    critical creep for the sliding slope."""
     if lever == Lever.WHEEL_DAMPING:
-        return float(base[columns.WHEEL_DAMPING])
+        return float(base[dominant, columns.WHEEL_DAMPING])
     if lever == Lever.RAIL_DAMPING:
         return 1.0
     if lever == Lever.SLIDING_SLOPE:
-        return slope * float(base[columns.CRITICAL_CREEP])
+        return slope * float(base[0, columns.CRITICAL_CREEP])
     if lever == Lever.STATIC_FRICTION:
-        return float(base[columns.STATIC_FRICTION])
+        return float(base[0, columns.STATIC_FRICTION])
     if lever == Lever.ANGLE_OF_ATTACK:
-        return float(base[columns.ANGLE_OF_ATTACK])
+        return float(base[0, columns.ANGLE_OF_ATTACK])
     if lever == Lever.CONTACT_ANGLE:
-        return float(base[columns.CONTACT_ANGLE])
-    return float(base[columns.ROLLING_SPEED])
+        return float(base[0, columns.CONTACT_ANGLE])
+    return float(base[0, columns.ROLLING_SPEED])
 
 
 @equation
 def _range(
     base: Array, lever: int, low: float, high: float, creepage: float, friction: float
 ) -> tuple[float, float]:
-    """The lever's range for this case from its field's bounds: for the rail damping factor
-    the factors keeping both dampings within theirs (none for an undamped rail); for the
-    sliding slope those keeping the slip slope k_z1 = μ(ξ_o) − s (ξ_o/ξ_c − 1) of the
-    curve positive (none where ξ_o ≤ ξ_c: the operating point is not on the falling branch)."""
+    """The lever's range for this wheel from its field's bounds: for the rail damping factor
+    the factors keeping every mode's rail dampings within theirs (none for an undamped
+    rail); for the sliding slope those keeping the slip slope k_z1 = μ(ξ_o) − s (ξ_o/ξ_c − 1)
+    of the curve positive (none where ξ_o ≤ ξ_c: the operating point is not on the falling
+    branch)."""
     if lever == Lever.RAIL_DAMPING:
-        most = max(base[columns.RAIL_VERTICAL_DAMPING], base[columns.RAIL_LATERAL_DAMPING])
-        least = min(base[columns.RAIL_VERTICAL_DAMPING], base[columns.RAIL_LATERAL_DAMPING])
+        most, least = 0.0, math.inf
+        for j in range(base.shape[0]):
+            for k in (columns.RAIL_VERTICAL_DAMPING, columns.RAIL_LATERAL_DAMPING):
+                most = max(most, base[j, k])
+                least = min(least, base[j, k])
         if not most > 0:
             return 1.0, 1.0
-        return (low / least if low > 0 else 0.0), high / most
+        return (low / least if low > 0 and least > 0 else 0.0), high / most
     if lever == Lever.SLIDING_SLOPE:
-        beyond = creepage / base[columns.CRITICAL_CREEP] - 1.0
+        beyond = creepage / base[0, columns.CRITICAL_CREEP] - 1.0
         if not beyond > 0 or not friction > 0:
             return math.nan, math.nan
         return low, min(high, math.nextafter(friction / beyond, -math.inf))
@@ -182,49 +213,67 @@ def _range(
 
 @equation
 def _set(
-    row: Array, base: Array, lever: int, value: float, axial: bool, creepage: float, friction: float
+    rows: Array,
+    base: Array,
+    lever: int,
+    value: float,
+    dominant: int,
+    creepage: float,
+    friction: float,
 ) -> None:
-    """Row = the case with the lever at ``value``. An axial wheel mode's angle follows the
-    contact angle; the sliding slope replaces the creep curve by the bilinear curve (15)
-    through μ(ξ_o) with that slope at ξ_o."""
+    """Rows = the wheel's modes with the lever at ``value``: the wheel damping of the
+    dominant mode alone, every other lever on every mode. An axial mode's angle (q = θ_c)
+    follows the contact angle; the sliding slope replaces the creep curve by the bilinear
+    curve (15) through μ(ξ_o) with that slope at ξ_o."""
     if lever == Lever.WHEEL_DAMPING:
-        row[columns.WHEEL_DAMPING] = value
-    elif lever == Lever.RAIL_DAMPING:
-        row[columns.RAIL_VERTICAL_DAMPING] = base[columns.RAIL_VERTICAL_DAMPING] * value
-        row[columns.RAIL_LATERAL_DAMPING] = base[columns.RAIL_LATERAL_DAMPING] * value
-    elif lever == Lever.SLIDING_SLOPE:
-        beyond = creepage / base[columns.CRITICAL_CREEP] - 1.0
-        row[columns.SLIP_SLOPE] = friction - value * beyond
-        row[columns.SLIDING_SLOPE] = value
-    elif lever == Lever.STATIC_FRICTION:
-        row[columns.STATIC_FRICTION] = value
-    elif lever == Lever.ANGLE_OF_ATTACK:
-        row[columns.ANGLE_OF_ATTACK] = value
-    elif lever == Lever.CONTACT_ANGLE:
-        row[columns.CONTACT_ANGLE] = value
-        if axial:
-            row[columns.MODE_ANGLE] = value
-    else:
-        row[columns.ROLLING_SPEED] = value
+        rows[dominant, columns.WHEEL_DAMPING] = value
+        return
+    for j in range(rows.shape[0]):
+        row, own = rows[j], base[j]
+        if lever == Lever.RAIL_DAMPING:
+            row[columns.RAIL_VERTICAL_DAMPING] = own[columns.RAIL_VERTICAL_DAMPING] * value
+            row[columns.RAIL_LATERAL_DAMPING] = own[columns.RAIL_LATERAL_DAMPING] * value
+        elif lever == Lever.SLIDING_SLOPE:
+            beyond = creepage / own[columns.CRITICAL_CREEP] - 1.0
+            row[columns.SLIP_SLOPE] = friction - value * beyond
+            row[columns.SLIDING_SLOPE] = value
+        elif lever == Lever.STATIC_FRICTION:
+            row[columns.STATIC_FRICTION] = value
+        elif lever == Lever.ANGLE_OF_ATTACK:
+            row[columns.ANGLE_OF_ATTACK] = value
+        elif lever == Lever.CONTACT_ANGLE:
+            if own[columns.MODE_ANGLE] == own[columns.CONTACT_ANGLE]:
+                row[columns.MODE_ANGLE] = value
+            row[columns.CONTACT_ANGLE] = value
+        else:
+            row[columns.ROLLING_SPEED] = value
+
+
+#: Largest ratio of a scan's ends stepped in log space: beyond it (a bound at the smallest
+#: float above zero) the first step would cover nearly the whole way.
+LOG_SCAN_RATIO = 1e8
 
 
 @equation
 def _point(start: float, end: float, k: int) -> float:
     """Step k of SCAN_STEPS from ``start`` to ``end``, each SCAN_GROWTH times the last: in
-    log space where both are positive and more than a decade apart, else in the value."""
+    log space where both are positive and a decade to LOG_SCAN_RATIO apart, else in the
+    value."""
     t = (SCAN_GROWTH**k - 1.0) / (SCAN_GROWTH**SCAN_STEPS - 1.0)
-    if start > 0 and end > 0 and (end / start > 10 or start / end > 10):
-        return float(start * (end / start) ** t)
+    if start > 0 and end > 0:
+        ratio = max(end / start, start / end)
+        if 10 < ratio <= LOG_SCAN_RATIO:
+            return float(start * (end / start) ** t)
     return start + (end - start) * t
 
 
 class _Search(NamedTuple):
-    """One lever of one case, searched for one objective's root."""
+    """One lever of one wheel, searched for one objective's root."""
 
-    row: Array  #: the case as moved: a work row
-    base: Array  #: the case
+    rows: Array  #: the wheel's modes as moved: work rows (modes, fields)
+    base: Array  #: the wheel's modes
     lever: int
-    axial: bool  #: the wheel mode's angle follows the contact angle
+    dominant: int  #: the row of the dominant mode, whose damping the wheel damping moves
     creepage: float  #: ξ_o of the case [-]
     friction: float  #: μ(ξ_o) of its creep curve [-]
     objective: int  #: an :class:`Objective`
@@ -233,9 +282,9 @@ class _Search(NamedTuple):
 
 @equation
 def _excess_at(s: _Search, value: float) -> float:
-    """:func:`_excess` of the case with the lever at ``value``."""
-    _set(s.row, s.base, s.lever, value, s.axial, s.creepage, s.friction)
-    return _excess(s.row, s.objective, s.target)
+    """:func:`_excess` of the wheel with the lever at ``value``."""
+    _set(s.rows, s.base, s.lever, value, s.dominant, s.creepage, s.friction)
+    return _excess(s.rows, s.objective, s.target)
 
 
 @equation
@@ -249,19 +298,16 @@ def _refine(
     scale: float,
 ) -> float:
     """Narrow a bracket [lo, hi] (lo on the case's side, hi on the other) by the Illinois
-    method, a bisection wherever the last three steps did not halve it or an end has no
-    value; the end of the other side (a NaN counts as the case's side, so that the answer is
-    a value known to be on the other)."""
-    checkpoint = abs(hi - lo)
+    method, a bisection after any step that did not halve it or where an end has no value;
+    the end of the other side (a NaN counts as the case's side, so that the answer is a value
+    known to be on the other)."""
+    previous = abs(hi - lo)
     last = 0  # which end the previous step moved: -1 lo, +1 hi
-    for it in range(MAX_REFINEMENTS):
+    bisect = False
+    for _ in range(MAX_REFINEMENTS):
         width = abs(hi - lo)
         if width <= RELATIVE_TOLERANCE * (max(abs(lo), abs(hi)) + scale):
             break
-        bisect = False
-        if it > 0 and it % 3 == 0:
-            bisect = width > 0.5 * checkpoint
-            checkpoint = width
         x = 0.5 * (lo + hi)
         if not bisect and math.isfinite(f_lo) and math.isfinite(f_hi) and f_lo != f_hi:
             y = hi - f_hi * (hi - lo) / (f_hi - f_lo)
@@ -278,6 +324,10 @@ def _refine(
             if last == 1:
                 f_lo *= 0.5
             last = 1
+        # A step that did not halve the bracket is followed by a bisection: at least every
+        # other step halves it.
+        bisect = not bisect and abs(hi - lo) > 0.5 * previous
+        previous = abs(hi - lo)
     return hi
 
 
@@ -387,15 +437,19 @@ def _nearest(
 
 
 @equation
-def _restore(row: Array, base: Array) -> None:
-    for j in range(row.shape[0]):
-        row[j] = base[j]
+def _restore(rows: Array, base: Array) -> None:
+    for j in range(rows.shape[0]):
+        for k in range(rows.shape[1]):
+            rows[j, k] = base[j, k]
 
 
-@equation
-def _case_thresholds(
+@kernel  # called, not inlined: inside a prange body numba's parfor passes hoisted its work
+# arrays out of the loop, shared by the threads; compiled once, it also compiles faster
+def _wheel_thresholds(
     c: Columns,
-    i: int,
+    g: int,
+    starts: NDArray[np.int64],
+    counts: NDArray[np.int64],
     levers: NDArray[np.int64],
     lows: Array,
     highs: Array,
@@ -403,52 +457,55 @@ def _case_thresholds(
     growth: Array,
     out: NDArray[np.float64],
 ) -> None:
-    """Every lever of case ``i``: out[:, i, k] = current, low, high, threshold, the level
-    there, the target's value."""
-    base = c[:, i].copy()
-    row = base.copy()
-    axial = base[columns.MODE_ANGLE] == base[columns.CONTACT_ANGLE]
-    g0, creepage, friction, slope = operating_point_of(base)
-    growth[i] = g0
-    target = targets[i]
+    """Every lever of wheel ``g`` (rows starts[g] … + counts[g] of the batch, its modes):
+    out[:, g, k] = current, low, high, threshold, the level there, the target's value."""
+    base = c[:, starts[g] : starts[g] + counts[g]].T.copy()
+    rows = base.copy()
+    g0, dominant = _dominant(base)
+    _, creepage, friction, slope = operating_point_of(base[dominant])
+    growth[g] = g0
+    target = targets[g]
     f_level = math.nan
     if not math.isnan(target):
         f_level = _excess(base, Objective.LEVEL, target)
     for k in range(levers.shape[0]):
         lever = levers[k]
-        start = _value(base, lever, slope)
+        start = _value(base, lever, slope, dominant)
         low, high = _range(base, lever, lows[k], highs[k], creepage, friction)
         growth_search = _Search(
-            row, base, lever, axial, creepage, friction, Objective.GROWTH.value, 0.0
+            rows, base, lever, dominant, creepage, friction, Objective.GROWTH.value, 0.0
         )
         t = _nearest(growth_search, start, low, high, g0)
-        _restore(row, base)
+        _restore(rows, base)
         level = math.nan
         if math.isfinite(t):
-            _set(row, base, lever, t, axial, creepage, friction)
-            squeal, spl, _ = level_of(row)
-            level = spl if squeal else math.nan
-            _restore(row, base)
+            _set(rows, base, lever, t, dominant, creepage, friction)
+            now, at = _dominant(rows)
+            if now > 0:
+                level = level_of(rows[at])[1]
+            _restore(rows, base)
         reached = math.nan
         if f_level <= 0:  # at or below the target already
             reached = start
         elif f_level > 0:
             level_search = _Search(
-                row, base, lever, axial, creepage, friction, Objective.LEVEL.value, target
+                rows, base, lever, dominant, creepage, friction, Objective.LEVEL.value, target
             )
             reached = _nearest(level_search, start, low, high, f_level)
-            _restore(row, base)
-        out[0, i, k] = start
-        out[1, i, k] = low
-        out[2, i, k] = high
-        out[3, i, k] = t
-        out[4, i, k] = level
-        out[5, i, k] = reached
+            _restore(rows, base)
+        out[0, g, k] = start
+        out[1, g, k] = low
+        out[2, g, k] = high
+        out[3, g, k] = t
+        out[4, g, k] = level
+        out[5, g, k] = reached
 
 
 @kernel
 def _thresholds(
     c: Columns,
+    starts: NDArray[np.int64],
+    counts: NDArray[np.int64],
     levers: NDArray[np.int64],
     lows: Array,
     highs: Array,
@@ -456,13 +513,15 @@ def _thresholds(
     growth: Array,
     out: NDArray[np.float64],
 ) -> None:
-    for i in range(c.shape[1]):
-        _case_thresholds(c, i, levers, lows, highs, targets, growth, out)
+    for g in range(starts.shape[0]):
+        _wheel_thresholds(c, g, starts, counts, levers, lows, highs, targets, growth, out)
 
 
 @parallel_kernel
 def _thresholds_parallel(
     c: Columns,
+    starts: NDArray[np.int64],
+    counts: NDArray[np.int64],
     levers: NDArray[np.int64],
     lows: Array,
     highs: Array,
@@ -470,23 +529,26 @@ def _thresholds_parallel(
     growth: Array,
     out: NDArray[np.float64],
 ) -> None:
-    for i in numba.prange(c.shape[1]):
-        _case_thresholds(c, i, levers, lows, highs, targets, growth, out)
+    for g in numba.prange(starts.shape[0]):
+        _wheel_thresholds(c, g, starts, counts, levers, lows, highs, targets, growth, out)
 
 
 @dataclass(frozen=True)
 class Thresholds:
-    """Each lever of each case: its value, its range, its threshold and the value reaching
-    a target level; arrays of (cases, levers) unless said, NaN where there is none."""
+    """Each lever of each wheel (a case, or a case's wheel modes together): its value, its
+    range, its threshold and the value reaching a target level; arrays of (wheels, levers)
+    unless said, NaN where there is none."""
 
     levers: tuple[Lever, ...]
-    growth_rate: Array  #: (cases,): the verdict's growth rate [1/s]
-    current: Array  #: the case's value of each lever
-    low: Array  #: the lever's range searched for this case: its low end
+    growth_rate: Array  #: (wheels,): the verdict's growth rate, the largest of its modes' [1/s]
+    current: Array  #: the wheel's value of each lever (the lever's unit)
+    low: Array  #: the lever's range searched for this wheel: its low end
     high: Array  #: and its high end
-    threshold: Array  #: the nearest value with the other verdict
+    threshold: Array  #: the nearest value with the other verdict (the lever's unit)
     level_after: Array  #: the SPL there [dB]; NaN where it does not squeal or has no level
-    target: Array  #: the nearest value at which the SPL is at or below the target [dB]
+    target: (
+        Array  #: the nearest value at which the SPL is at or below the target (the lever's unit)
+    )
 
 
 def lever_thresholds(
@@ -494,11 +556,12 @@ def lever_thresholds(
     bounds: dict[Lever, tuple[float, float]],
     target_spl: float | Array | None = None,
     workers: int | None = None,
+    modes: ArrayLike | None = None,
 ) -> Thresholds:
-    """For every case of a batch and every lever of ``bounds`` (the valid range of its field;
-    for the rail damping factor that of the rail's dampings [N·s/m]), the value nearest the
-    case's own at which the verdict changes: for a squealing case the least change that
-    stops it, for a quiet one the margin before it starts.
+    """For every wheel of a batch and every lever of ``bounds`` (the valid range of its
+    field; for the rail damping factor that of the rail's dampings [N·s/m]), the value
+    nearest the wheel's own at which its verdict changes: for a squealing wheel the least
+    change that stops it, for a quiet one the margin before it starts.
 
     Parameters
     ----------
@@ -506,11 +569,16 @@ def lever_thresholds(
     bounds : dict
         Lever → (low, high) of its field, in the lever's units.
     target_spl : float or numpy.ndarray, optional
-        A level per case (or one for all) [dB]: each lever's value nearest the case's own at
-        which the SPL is at or below it (the case's own value where it already is).
+        A level per wheel (or one for all) [dB]: each lever's value nearest the wheel's own
+        at which the SPL is at or below it (the wheel's own value where it already is).
     workers : int, optional
-        Threads for a batch of at least :data:`PARALLEL_THRESHOLD` cases (default: every
+        Threads for a batch of at least :data:`PARALLEL_THRESHOLD` wheels (default: every
         core); ``1`` keeps it in the calling thread.
+    modes : array_like of int, optional
+        The number of consecutive rows of each wheel, its modes (docs/MODEL.md §10; default:
+        one each). A wheel's verdict is its modes' largest growth rate, its level its dominant
+        mode's; every lever moves every mode but the wheel damping, which moves the dominant
+        mode's.
 
     Examples
     --------
@@ -524,7 +592,12 @@ def lever_thresholds(
     levers = tuple(bounds)
     c = batch.columns()
     c = c.reshape(c.shape[0], -1)
-    n = c.shape[1]
+    counts = np.ones(c.shape[1], dtype=np.int64) if modes is None else np.asarray(modes)
+    counts = counts.astype(np.int64)
+    starts = mode_starts(counts).astype(np.int64)
+    if int(counts.sum()) != c.shape[1]:
+        raise ValueError(f"modes count {int(counts.sum())} rows; the batch has {c.shape[1]}")
+    n = len(counts)
     out = np.full((6, n, len(levers)), np.nan)
     growth = np.full(n, np.nan)
     lows = np.array([bounds[lv][0] for lv in levers], dtype=float)
@@ -540,6 +613,8 @@ def lever_thresholds(
         PARALLEL_THRESHOLD,
         workers,
         c,
+        starts,
+        counts,
         kinds,
         lows,
         highs,

@@ -154,7 +154,7 @@ def _polish(
 ) -> tuple[complex, bool]:
     """Newton's steps on Q_w(x) Q_r(x) − κ from ``z``: at least NEWTON_STEPS, then until
     the backward error |P(x)| / Σ|a_k||x|^k is within RESIDUAL_TOLERANCE (at most
-    MAX_NEWTON_STEPS); the root and whether it is (False for NaN)."""
+    MAX_NEWTON_STEPS), and one step more; the root and whether it is (False for NaN)."""
     c3, c2 = aw + ar, bw + br + aw * ar
     c1, c0 = aw * br + ar * bw, bw * br - kappa
     for k in range(MAX_NEWTON_STEPS + 1):
@@ -164,6 +164,12 @@ def _polish(
             r = modulus(z)
             scale = (((r + abs(c3)) * r + abs(c2)) * r + abs(c1)) * r + abs(c0)
             if modulus(qw * qr - kappa) <= RESIDUAL_TOLERANCE * scale:
+                # One step more: the residual bounds the error only by 1e-11 / |P′|, which
+                # near a double root is far from converged (a real pair would pass for a
+                # complex one); the step squares the error.
+                dp = (2 * z + aw) * qr + (2 * z + ar) * qw
+                if dp != 0:
+                    z = z - (qw * qr - kappa) / dp
                 return z, True
             if k == MAX_NEWTON_STEPS or not math.isfinite(r):
                 break
@@ -207,6 +213,11 @@ def _uncoupled_starts_roots(
     z2, ok2 = _polish(r1, aw, bw, ar, br, kappa)
     z3, ok3 = _polish(r2, aw, bw, ar, br, kappa)
     ok = ok0 and ok1 and ok2 and ok3
+    # Four roots of the monic quartic sum to −(a_w + a_r): two starts meeting one root fail it.
+    total = z0 + z1 + z2 + z3
+    size = modulus(z0) + modulus(z1) + modulus(z2) + modulus(z3)
+    if not modulus(total + (aw + ar)) <= 1e-9 * size:
+        ok = False
     zs = (z0, z1, z2, z3)
     for i in range(4):
         for j in range(i + 1, 4):

@@ -48,7 +48,8 @@ def media_type(request: Request, csv: bool = False) -> str:
         return JSON
     if csv and raw in (CSV, "application/csv"):
         return CSV
-    accepted = f"{JSON} or {CSV}" if csv else f"{JSON} (one case; CSV goes to /predict/batch)"
+    batch = request.url.path.rstrip("/") + "/batch"
+    accepted = f"{JSON} or {CSV}" if csv else f"{JSON} (one case; CSV goes to a batch, {batch})"
     raise ProblemError(415, f"Content-Type {raw!r} is not accepted; send {accepted}.")
 
 

@@ -16,6 +16,7 @@ from domain.wheel_modes import dominant_modes
 from service.batch_rows import CaseRows, read_batch, read_case
 from service.case_input import WheelRows
 from service.flat_rows import flat_csv
+from service.problems import ProblemError
 from service.responses import encode, optimum_columns, require_computed
 from service.schemas import (
     LeverAnswer,
@@ -94,7 +95,7 @@ class _Levers:
     target: list[Any] | None  #: each row's and lever's LeverTarget struct
 
 
-def _levers(t: Thresholds) -> _Levers:
+def _levers(t: Thresholds, targeted: bool) -> _Levers:
     change = _relative(t.threshold, t.current)
     # Ranked by the relative change; a lever whose own value is zero by its absolute change,
     # after those; a lever without a threshold last, in the order of the levers.
@@ -103,7 +104,7 @@ def _levers(t: Thresholds) -> _Levers:
     position = np.broadcast_to(np.arange(len(t.levers)), key.shape)
     order = np.lexsort((position, key2, key))
     targets = None
-    if not np.isnan(t.target).all():
+    if targeted:
         targets = [
             [
                 _Target(value=v, change=c, direction=_DIRECTIONS[d], feasible=v == v)
@@ -163,16 +164,18 @@ def _lever_answers(v: _Levers, row: int, mode: int | None) -> list[Any]:
 
 @dataclass(frozen=True)
 class _Rows:
-    """What the answers of a batch's rows are made of."""
+    """What the answers of a batch's rows are made of: each row's prediction and optima,
+    the levers of each row and of each wheel."""
 
     squeal: list[bool]
     growth_rate: list[float]
     spl: list[float]
     frequency: list[float]
     optimum: dict[str, list[float]]
-    levers: _Levers
+    levers: _Levers  #: of each row (a case, or a wheel mode)
+    wheel_levers: _Levers | None  #: of each case whose wheel has several modes' rows
 
-    def fields(self, row: int, mode: int | None) -> dict[str, Any]:
+    def fields(self, row: int, mode: int | None, levers: _Levers, at: int) -> dict[str, Any]:
         squeal = self.squeal[row]
         return {
             "squeal": squeal,
@@ -180,24 +183,31 @@ class _Rows:
             "growth_rate": self.growth_rate[row],
             "spl": self.spl[row],
             "frequency": self.frequency[row],
-            "levers": _lever_answers(self.levers, row, mode),
+            "levers": _lever_answers(levers, at, mode),
             "optimum": _Optimum(**{k: v[row] for k, v in self.optimum.items()}),
         }
 
 
 def _case_answer(r: _Rows, case: int, case_id: str | None, wheels: WheelRows | None) -> Any:
     if wheels is None or not wheels.given[case]:
-        answer = _Mitigation(**r.fields(case if wheels is None else wheels.starts[case], None))
+        row = case if wheels is None else wheels.starts[case]
+        answer = _Mitigation(**r.fields(row, None, r.levers, row))
     else:
+        # The wheel's levers: those that change its verdict, its modes' largest growth.
+        assert r.wheel_levers is not None
         start, count = wheels.starts[case], wheels.counts[case]
         growth = np.asarray(r.growth_rate[start : start + count])
         dominant = start + int(dominant_modes(growth, [count])[0])
         modes = [
-            _Mode(index=r_ - start + 1, label=wheels.labels[r_], **r.fields(r_, r_ - start))
-            for r_ in range(start, start + count)
+            _Mode(
+                index=row - start + 1,
+                label=wheels.labels[row],
+                **r.fields(row, row - start, r.levers, row),
+            )
+            for row in range(start, start + count)
         ]
         answer = _Mitigation(
-            **r.fields(dominant, dominant - start),
+            **r.fields(dominant, dominant - start, r.wheel_levers, case),
             wheel_mode=dominant - start + 1,
             wheel_modes=modes,
         )
@@ -214,15 +224,24 @@ def _answers(
     assert rows.batch is not None and rows.merged is not None
     if p is None:
         p = predict(rows.batch)
+    wheels = rows.merged.wheels
+    targeted = target_spl is not None
+    wheel_levers = None
+    if wheels is not None and any(wheels.given):
+        # Each wheel as one: every lever moves all its modes (the damper its dominant one's).
+        counts = np.asarray(wheels.counts)
+        wheel_levers = _levers(
+            lever_thresholds(rows.batch, BOUNDS, target_spl, modes=counts), targeted
+        )
     r = _Rows(
         squeal=p.squeal.tolist(),
         growth_rate=p.growth_rate.tolist(),
         spl=p.spl.tolist(),
         frequency=p.frequency.tolist(),
         optimum=optimum_columns(stability_analysis(rows.batch)),
-        levers=_levers(lever_thresholds(rows.batch, BOUNDS, target_spl)),
+        levers=_levers(lever_thresholds(rows.batch, BOUNDS, target_spl), targeted),
+        wheel_levers=wheel_levers,
     )
-    wheels = rows.merged.wheels
     return [_case_answer(r, j, rows.ids[i], wheels) for j, i in enumerate(rows.rows)]
 
 
@@ -243,6 +262,13 @@ def mitigate_batch(
     every good row's levers from one domain call, each bad row's ``{id, error}`` in its place
     with ``report`` (without, the request's 422)."""
     rows = read_batch(body, csv, limit, report)
+    if rows.batch is not None and rows.batch.wheel_mass.size > limit:
+        # Every mode of a wheel is searched and answered: the limit counts them.
+        raise ProblemError(
+            413,
+            f"cases: {rows.batch.wheel_mass.size} wheel modes in all exceed the limit of {limit} per "
+            "request (a wheel given as wheel.modes counts each mode); send fewer cases.",
+        )
     placed: list[Any] = [None] * rows.size
     p = None
     if rows.batch is not None:

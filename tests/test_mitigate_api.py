@@ -8,7 +8,6 @@ import copy
 import csv
 import io
 import json
-import math
 from typing import Any, get_args
 
 import httpx
@@ -256,4 +255,42 @@ async def test_a_wheel_of_several_modes_answers_each_mode(client: httpx.AsyncCli
     dominant = result["wheel_mode"] - 1
     assert result["growth_rate"] == result["wheel_modes"][dominant]["growth_rate"]
     assert result["growth_rate"] == max(m["growth_rate"] for m in result["wheel_modes"])
-    assert not math.isnan(result["growth_rate"])
+
+
+async def test_a_wheel_of_several_modes_is_stopped_when_every_mode_is(
+    client: httpx.AsyncClient,
+) -> None:
+    # The wheel's levers change the wheel's verdict, its modes' largest growth: each put back
+    # (into every mode; the damper into the dominant mode) gives the other verdict there.
+    case = _case(**{"contact.angle": 0.08})
+    wheel = case["wheel"]
+    case["wheel"] = {
+        "position": wheel["position"],
+        "modes": [
+            {"mass": wheel["mass"], "damping": wheel["damping"], "stiffness": wheel["stiffness"]},
+            {"mass": 74.5, "damping": 60.0, "stiffness": 3.0e9},
+        ],
+    }
+    prediction = (await _post(client, "/predict", case)).json()
+    answer = (await _post(client, "/mitigate", case)).json()
+    assert answer["squeal"] and all(m["squeal"] for m in answer["wheel_modes"])
+    dominant = answer["wheel_mode"] - 1
+    checked = 0
+    for lever in answer["levers"]:
+        if not lever["feasible"]:
+            continue
+        if lever["lever"] == "wheel_damping":
+            assert lever["field"] == f"wheel.modes.{dominant}.damping"
+            moved = copy.deepcopy(case)
+            moved["wheel"]["modes"][dominant]["damping"] = lever["threshold"]
+        else:
+            moved = _moved(case, lever["lever"], lever["threshold"], prediction["creep"])
+        after = (await _post(client, "/predict", moved)).json()
+        assert not after["squeal"], lever
+        assert not any(m["squeal"] for m in after["wheel_modes"]), lever
+        assert abs(after["growth_rate"]) <= 1e-7 * abs(prediction["growth_rate"]) + 1e-7, lever
+        checked += 1
+    assert checked >= 3
+    # One mode's damper cannot quiet a wheel whose other mode squeals on.
+    by_name = {lv["lever"]: lv for lv in answer["levers"]}
+    assert not by_name["wheel_damping"]["feasible"]

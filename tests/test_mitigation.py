@@ -4,14 +4,17 @@ against the verdict itself, the threshold put back into the prediction."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from conftest import random_cases
 from domain.batch import CaseBatch
+from domain.linearisation import linearise
 from domain.mitigation import Lever, lever_thresholds
 from domain.parameters import MEEHAN2020
-from domain.prediction import predict
+from domain.prediction import Unpredictable, predict
 
 #: Each lever within the schema's range of its field (the rail damping factor: the rail's
 #: dampings within theirs).
@@ -70,10 +73,11 @@ def _with(batch: CaseBatch, i: int, lever: Lever, value: float | np.ndarray) -> 
     if lever == Lever.WHEEL_DAMPING:
         fields["wheel_damping"] = values
     elif lever == Lever.SLIDING_SLOPE:
+        op = linearise(CaseBatch.from_arrays(**one)).operating_point
         p = predict(CaseBatch.from_arrays(**one))
         beyond = p.nominal_creepage[0] / one["critical_creep"] - 1.0
-        # The cases' curve is de Beer's: μ(ξ_o) is that of (5).
-        fields["slip_slope"] = p.friction[0] - values * beyond
+        # μ(ξ_o) of the case's own curve: de Beer's, or the bilinear curve it gives.
+        fields["slip_slope"] = op.friction[0] - values * beyond
         fields["sliding_slope"] = values
     elif lever == Lever.RAIL_DAMPING:
         fields["rail_vertical_damping"] = one["rail_vertical_damping"] * values
@@ -91,8 +95,16 @@ def _with(batch: CaseBatch, i: int, lever: Lever, value: float | np.ndarray) -> 
     return CaseBatch.from_arrays(**fields)
 
 
-def test_every_threshold_put_back_stops_the_growth() -> None:
+@pytest.mark.parametrize("slopes", ["de_beer", "bilinear"])
+def test_every_threshold_put_back_stops_the_growth(slopes: str) -> None:
     batch = random_cases(np.random.default_rng(12), 60)
+    if slopes == "bilinear":  # given slopes: the bilinear curve (15) is the cases' own
+        rng = np.random.default_rng(13)
+        batch = replace(
+            batch,
+            slip_slope=rng.uniform(0.2, 0.6, 60),
+            sliding_slope=rng.uniform(-0.08, 0.0, 60),
+        )
     t = lever_thresholds(batch, BOUNDS)
     checked = 0
     for i in range(60):
@@ -103,13 +115,56 @@ def test_every_threshold_put_back_stops_the_growth() -> None:
                 continue
             low, high = BOUNDS[lever]
             assert low <= value <= high
-            at = predict(_with(batch, i, lever, value)).growth_rate[0]
+            p = predict(_with(batch, i, lever, value))
+            at = p.growth_rate[0]
             # The threshold is the first value of the other verdict, within the bisection's
-            # width: its growth is zero to the growth's own scale, of the other sign.
+            # width: a verdict of the model, its growth zero to the growth's own scale, of
+            # the other sign.
+            assert p.unpredictable()[0] == Unpredictable.NONE, (i, lever)
+            assert (at > 0) != (g0 > 0), (i, lever, g0, at)
+            if slopes == "bilinear" and abs(at) > 1e-6 * max(1.0, abs(g0)):
+                # The bilinear curve's slope jumps at ξ_o = ξ_c, and the growth with it:
+                # there the threshold is the jump.
+                assert p.nominal_creepage[0] == pytest.approx(batch.critical_creep[i], rel=1e-9)
+                continue
             assert abs(at) <= 1e-6 * max(1.0, abs(g0)), (i, lever, g0, at)
             checked += 1
     assert checked > 100
     assert (t.growth_rate > 0).any() and (t.growth_rate < 0).any()  # squealing and quiet
+
+
+def test_a_wheel_of_several_modes_is_stopped_when_every_mode_is() -> None:
+    # Three modes of one wheel (Table 1's and two stiffer ones): the wheel's verdict is its
+    # modes' largest growth; each threshold put back into every mode leaves that largest
+    # growth at zero, of the other sign.
+    stiffness = np.array([3.57e9, 4.5e9, 8e9])
+    batch = CaseBatch.from_case(
+        MEEHAN2020,
+        wheel_stiffness=np.tile(stiffness, 4),
+        wheel_damping=np.tile([103.0, 50.0, 60.0], 4),
+        contact_angle=np.repeat([0.0, 0.08, 0.16, 0.24], 3),
+    )
+    t = lever_thresholds(batch, BOUNDS, modes=[3, 3, 3, 3])
+    own = predict(batch).growth_rate.reshape(4, 3)
+    np.testing.assert_array_equal(t.growth_rate, own.max(axis=1))
+    checked = 0
+    for w in range(4):
+        dominant = 3 * w + int(np.argmax(own[w]))
+        for k, lever in enumerate(t.levers):
+            value = t.threshold[w, k]
+            if not np.isfinite(value):
+                continue
+            rows = [3 * w + j for j in range(3)]
+            if lever == Lever.WHEEL_DAMPING:  # the dominant mode's damper alone
+                moved = [_with(batch, r, lever, value) if r == dominant else
+                         _with(batch, r, lever, batch.wheel_damping[r]) for r in rows]  # fmt: skip
+            else:
+                moved = [_with(batch, r, lever, value) for r in rows]
+            at = max(float(predict(m).growth_rate[0]) for m in moved)
+            assert (at > 0) != (t.growth_rate[w] > 0), (w, lever)
+            assert abs(at) <= 1e-6 * max(1.0, abs(t.growth_rate[w])), (w, lever, at)
+            checked += 1
+    assert checked >= 8
 
 
 def _grid_nearest(batch: CaseBatch, i: int, lever: Lever, start: float) -> tuple[float, float]:
@@ -122,9 +177,12 @@ def _grid_nearest(batch: CaseBatch, i: int, lever: Lever, start: float) -> tuple
             [np.linspace(low, high, 4001), np.geomspace(max(low, high * 1e-7), high, 4001)]
         )
     )
-    g = predict(_with(batch, i, lever, grid)).growth_rate
+    p = predict(_with(batch, i, lever, grid))
+    g = p.growth_rate
     g0 = predict(_with(batch, i, lever, start)).growth_rate[0]
-    other = (g > 0) != (g0 > 0)
+    # A verdict of the other sign where the model has one (not where a mode diverges
+    # without oscillating or the friction turns negative).
+    other = ((g > 0) != (g0 > 0)) & (p.unpredictable() == Unpredictable.NONE)
     if not other.any():
         return np.inf, 0.0
     k = int(np.argmin(np.where(other, np.abs(grid - start), np.inf)))
@@ -143,7 +201,11 @@ def test_the_threshold_is_the_nearest_change_of_verdict_on_a_fine_grid(lever: Le
     t = lever_thresholds(batch, {lever: BOUNDS[lever]})
     low, high = BOUNDS[lever]
     near = 0
+    computed = predict(batch).unpredictable() == Unpredictable.NONE
     for i in range(80):
+        if not computed[i]:  # no verdict of its own: no threshold either
+            assert np.isnan(t.threshold[i, 0])
+            continue
         start, ours = t.current[i, 0], t.threshold[i, 0]
         distance, step = _grid_nearest(batch, i, lever, start)
         if np.isfinite(ours):

@@ -12,6 +12,7 @@ from conftest import random_cases, table1
 from domain.creep import bilinear_friction, de_beer_friction, de_beer_slope
 from domain.elementwise import elementwise
 from domain.linearisation import linearise
+from domain.operating_point import quartic_exponents
 from domain.prediction import ScopeWarning, predict
 
 
@@ -81,7 +82,7 @@ def test_heavily_damped_exponents_are_the_eigenvalues_of_the_state_matrix() -> N
     eig = _state_eigenvalues(op.mass, op.damping, op.stiffness)
     s = op.exponents
     finite = np.isfinite(s).all(axis=1)
-    assert finite.mean() > 0.99
+    assert finite.all()
     eig, s = eig[finite], s[finite]
     distance = np.abs(eig[:, :, None] - s[:, None, :]).min(axis=1)
     assert (distance <= 1e-8 * np.abs(eig).max(axis=1)[:, None]).all()
@@ -93,6 +94,33 @@ def test_heavily_damped_exponents_are_the_eigenvalues_of_the_state_matrix() -> N
     close = np.abs(fastest - eig.real.max(axis=1)) <= 1e-8 * scale
     assert close[~real].all()
     assert real.mean() > 0.05  # the batch does reach overdamped modes
+
+
+def test_near_critical_damping_tells_real_roots_from_complex_ones() -> None:
+    # A growing wheel mode within 1e-9 to 1e-3 of critical damping (negative creep damping),
+    # weakly coupled: its roots are a real pair or a complex pair of tiny frequency. Whether
+    # the fastest is real (non-oscillatory growth) must be the long-double roots' answer.
+    rng = np.random.default_rng(3)
+    wrong = 0
+    for _ in range(3000):
+        aw = -2.0 * (1 + 10 ** rng.uniform(-9, -3) * rng.choice([-1, 1]))
+        br, ar = 10 ** rng.uniform(-0.3, 0.3), 10 ** rng.uniform(-3, -1)
+        kappa = 10 ** rng.uniform(-9, -4) * rng.choice([-1, 1])
+        e = quartic_exponents(
+            1.0, aw, 1.0, 1.0, ar, br, kappa, complex(-aw / 2, 1e-3), 1j * np.sqrt(br) - ar / 2
+        )
+        coefficients = np.polymul([1, aw, 1.0], [1, ar, br])
+        coefficients[-1] -= kappa
+        roots = np.roots(coefficients).astype(np.clongdouble)
+        a = [np.longdouble(v) for v in (aw, 1.0, ar, br, kappa)]
+        for _ in range(100):  # Newton in long double to the roots' full accuracy
+            qw, qr = (roots + a[0]) * roots + a[1], (roots + a[2]) * roots + a[3]
+            dp = (2 * roots + a[0]) * qr + (2 * roots + a[2]) * qw
+            roots = roots - np.where(dp != 0, (qw * qr - a[4]) / np.where(dp != 0, dp, 1), 0)
+        fastest = roots.astype(complex)[np.argmax(roots.real)]
+        real = abs(fastest.imag) <= 1e-9 * abs(fastest) and fastest.real > 0
+        wrong += bool(e.non_oscillatory) != real
+    assert wrong == 0
 
 
 def test_de_beer_slope_is_the_derivative_of_the_curve() -> None:
