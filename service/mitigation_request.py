@@ -266,8 +266,9 @@ def mitigate_batch(
         # Every mode of a wheel is searched and answered: the limit counts them.
         raise ProblemError(
             413,
-            f"cases: {rows.batch.wheel_mass.size} wheel modes in all exceed the limit of {limit} per "
-            "request (a wheel given as wheel.modes counts each mode); send fewer cases.",
+            f"cases: {rows.batch.wheel_mass.size} wheel modes in all exceed the limit of "
+            f"{limit} per request (a wheel given as wheel.modes counts each mode); send fewer "
+            "cases.",
         )
     placed: list[Any] = [None] * rows.size
     p = None
