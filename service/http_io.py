@@ -48,8 +48,10 @@ def media_type(request: Request, csv: bool = False) -> str:
         return JSON
     if csv and raw in (CSV, "application/csv"):
         return CSV
-    batch = request.url.path.rstrip("/") + "/batch"
-    accepted = f"{JSON} or {CSV}" if csv else f"{JSON} (one case; CSV goes to a batch, {batch})"
+    # The batch of the same answers where there is one, else /predict/batch.
+    path = request.url.path.rstrip("/")
+    batch = f"{path}/batch" if path in ("/predict", "/mitigate") else "/predict/batch"
+    accepted = f"{JSON} or {CSV}" if csv else f"{JSON} (one case; CSV goes to {batch})"
     raise ProblemError(415, f"Content-Type {raw!r} is not accepted; send {accepted}.")
 
 

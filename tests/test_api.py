@@ -397,11 +397,21 @@ async def test_extreme_answers_match_the_response_schema(
         assert "NaN" not in r.text and "Infinity" not in r.text
 
 
-@pytest.mark.parametrize("url", ["/predict", "/stability", "/simulate"])
-async def test_csv_on_a_single_case_endpoint_is_415(client: httpx.AsyncClient, url: str) -> None:
+@pytest.mark.parametrize(
+    ("url", "batch"),
+    [
+        ("/predict", "/predict/batch"),
+        ("/stability", "/predict/batch"),
+        ("/simulate", "/predict/batch"),
+        ("/mitigate", "/mitigate/batch"),
+    ],
+)
+async def test_csv_on_a_single_case_endpoint_is_415(
+    client: httpx.AsyncClient, url: str, batch: str
+) -> None:
     r = await client.post(url, content="preset\nmeehan2020\n", headers={"content-type": "text/csv"})
     assert r.status_code == 415 and r.headers["content-type"] == "application/problem+json"
-    assert "/predict/batch" in r.json()["detail"]
+    assert batch in r.json()["detail"]
 
 
 async def test_405_says_what_is_allowed(client: httpx.AsyncClient) -> None:

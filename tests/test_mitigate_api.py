@@ -294,3 +294,19 @@ async def test_a_wheel_of_several_modes_is_stopped_when_every_mode_is(
     # One mode's damper cannot quiet a wheel whose other mode squeals on.
     by_name = {lv["lever"]: lv for lv in answer["levers"]}
     assert not by_name["wheel_damping"]["feasible"]
+
+
+async def test_a_batch_counts_every_wheel_mode_against_the_limit(
+    client: httpx.AsyncClient, setting: Any
+) -> None:
+    # Each mode is searched and answered: 2 cases of 2 modes are 4 against a limit of 3.
+    setting("max_batch_cases", "3")
+    wheel = MEEHAN2020["wheel"]
+    mode = {"mass": wheel["mass"], "damping": wheel["damping"], "stiffness": wheel["stiffness"]}
+    case = {"preset": "meehan2020", "wheel": {"modes": [mode, mode]}}
+    refused = await _post(client, "/mitigate/batch", {"cases": [case, case]})
+    assert refused.status_code == 413
+    assert refused.headers["content-type"] == "application/problem+json"
+    assert "4 wheel modes" in refused.json()["detail"]
+    accepted = await _post(client, "/mitigate/batch", {"cases": [case]})
+    assert accepted.status_code == 200
