@@ -69,9 +69,9 @@ SCAN_GROWTH = 1.25
 #: without crossing it: they narrow the probed interval to 0.618^12, 1/300 of it.
 PROBES = 12
 GOLDEN_SECTION = (3.0 - math.sqrt(5.0)) / 2.0
-#: Most iterations narrowing a bracket: at least every other one bisects, so that 50
-#: bisections alone narrow it by 2^-50, and the tolerance ends it first.
-MAX_REFINEMENTS = 100
+#: Most iterations narrowing a bracket: the safeguard's bisections halve it at least every
+#: six, so that 150 narrow it by 2^-25 at worst; the tolerance ends it long before.
+MAX_REFINEMENTS = 150
 #: A bracket is narrow enough at this fraction of its end's magnitude plus the same fraction
 #: of the lever's range (for a threshold at zero).
 RELATIVE_TOLERANCE = 1e-13
@@ -298,16 +298,21 @@ def _refine(
     scale: float,
 ) -> float:
     """Narrow a bracket [lo, hi] (lo on the case's side, hi on the other) by the Illinois
-    method, a bisection after any step that did not halve it or where an end has no value;
-    the end of the other side (a NaN counts as the case's side, so that the answer is a value
-    known to be on the other)."""
-    previous = abs(hi - lo)
+    method; every third step a bisection where the bracket has not halved since the last
+    check (regula falsi's iterates converge while one end stays, so a width that does not
+    halve in one step is no failure; a bisection after each such step was measured 30 %
+    slower), and a bisection where an end has no value. The end of the other side (a NaN
+    counts as the case's side, so that the answer is a value known to be on the other)."""
+    checkpoint = abs(hi - lo)
     last = 0  # which end the previous step moved: -1 lo, +1 hi
-    bisect = False
-    for _ in range(MAX_REFINEMENTS):
+    for it in range(MAX_REFINEMENTS):
         width = abs(hi - lo)
         if width <= RELATIVE_TOLERANCE * (max(abs(lo), abs(hi)) + scale):
             break
+        bisect = False
+        if it > 0 and it % 3 == 0:
+            bisect = width > 0.5 * checkpoint
+            checkpoint = width
         x = 0.5 * (lo + hi)
         if not bisect and math.isfinite(f_lo) and math.isfinite(f_hi) and f_lo != f_hi:
             y = hi - f_hi * (hi - lo) / (f_hi - f_lo)
@@ -324,10 +329,6 @@ def _refine(
             if last == 1:
                 f_lo *= 0.5
             last = 1
-        # A step that did not halve the bracket is followed by a bisection: at least every
-        # other step halves it.
-        bisect = not bisect and abs(hi - lo) > 0.5 * previous
-        previous = abs(hi - lo)
     return hi
 
 
@@ -378,7 +379,8 @@ def _nearest(
     """The root of the objective nearest ``start`` within [low, high] (NaN where the sign
     does not change there): both directions stepped in order of distance, a step where the
     objective turns back from zero probed by :func:`_probe`, each bracket narrowed by
-    :func:`_refine`; a direction stops once its steps are farther than a root found."""
+    :func:`_refine`; a direction stops once its steps are farther than a root found, or at
+    a value without a prediction."""
     if math.isnan(f_start) or math.isnan(low) or math.isnan(high):
         return math.nan
     positive = f_start > 0
@@ -425,6 +427,10 @@ def _nearest(
                 if abs(r - start) < best_distance:
                     best, best_distance = r, abs(r - start)
                 done = True
+            elif math.isnan(f):
+                # Where the model has no prediction the lever's search ends: beyond it a
+                # verdict would be reached only through values without one.
+                done = True
         if down:
             before_down, f_before_down = prev_down, f_down
             prev_down, f_down, k_down = v, f, k_down + 1
@@ -459,7 +465,11 @@ def _wheel_thresholds(
 ) -> None:
     """Every lever of wheel ``g`` (rows starts[g] … + counts[g] of the batch, its modes):
     out[:, g, k] = current, low, high, threshold, the level there, the target's value."""
-    base = c[:, starts[g] : starts[g] + counts[g]].T.copy()
+    # Rows (modes, fields), C-contiguous: each mode's fields a contiguous row.
+    base = np.empty((counts[g], c.shape[0]))
+    for j in range(counts[g]):
+        for k in range(c.shape[0]):
+            base[j, k] = c[k, starts[g] + j]
     rows = base.copy()
     g0, dominant = _dominant(base)
     _, creepage, friction, slope = operating_point_of(base[dominant])
