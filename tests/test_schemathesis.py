@@ -18,6 +18,15 @@ pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[1]
 SPEC = ROOT / "openapi" / "openapi.json"
 
+#: The operations whose body is a case (or a batch of them), the case schema shared.
+CASE_OPERATIONS = (
+    "POST /predict",
+    "POST /predict/batch",
+    "POST /stability",
+    "POST /mitigate",
+    "POST /mitigate/batch",
+    "POST /simulate",
+)
 #: (operation, check, why): the refusals a schema cannot rule out, justified in the README.
 JUSTIFIED = (
     # duration × sample_rate beyond 2,000,000 samples, a rate below 8 per wheel period, a run
@@ -38,28 +47,13 @@ JUSTIFIED = (
                 r"diverges without oscillating|negative_friction|negative friction coefficient"
             ),
         )
-        for operation in (
-            "POST /predict",
-            "POST /predict/batch",
-            "POST /stability",
-            "POST /mitigate",
-            "POST /mitigate/batch",
-            "POST /simulate",
-            "Stateful tests",  # the same bodies, reached through links
-        )
+        for operation in (*CASE_OPERATIONS, "Stateful tests")  # the same bodies, by links
     ),
     # Curve geometry whose estimated angle of attack, wheelbase / (2 · curve_radius), is
     # beyond the angle's bound (a ratio of two fields).
     *(
         (operation, "ST202", re.compile(r"above the largest angle of attack"))
-        for operation in (
-            "POST /predict",
-            "POST /predict/batch",
-            "POST /stability",
-            "POST /mitigate",
-            "POST /mitigate/batch",
-            "POST /simulate",
-        )
+        for operation in CASE_OPERATIONS
     ),
     # ?on_error=report answers 200 for a batch whose cases break the schema: each bad case is
     # reported in its place (issue 10's partial results).
