@@ -61,10 +61,13 @@ class Objective(IntEnum):
 
 
 #: Steps of the bracket search from the case's value to each bound. They lengthen by
-#: SCAN_GROWTH each, so that the first is 1/140 of the way and the last a fifth: a small
-#: change (the one that matters) is found as finely as by 140 even steps, a far one coarser.
-SCAN_STEPS = 16
-SCAN_GROWTH = 1.25
+#: SCAN_GROWTH each, so that the first is 1/137 of the way and the last 0.44 of it: a small
+#: change (the one that matters) is found as finely as by 137 even steps, a far one coarser;
+#: a lever without a threshold costs 16 evaluations. 16 steps of 1.25 cost 32; against a
+#: dense grid (bench/scan_resolution.py) they agreed on 99.95-100 % of cases per lever (the
+#: contact angle 93.6 %), these on 99.35-100 % (91.3 %): the misses are narrow far bands.
+SCAN_STEPS = 8
+SCAN_GROWTH = 1.8
 #: Golden-section steps probing where the objective came near zero between scan steps
 #: without crossing it: they narrow the probed interval to 0.618^12, 1/300 of it.
 PROBES = 12
@@ -72,9 +75,12 @@ GOLDEN_SECTION = (3.0 - math.sqrt(5.0)) / 2.0
 #: Most iterations narrowing a bracket: the safeguard's bisections halve it at least every
 #: six, so that 150 narrow it by 2^-25 at worst; the tolerance ends it long before.
 MAX_REFINEMENTS = 150
-#: A bracket is narrow enough at this fraction of its end's magnitude plus the same fraction
-#: of the lever's range (for a threshold at zero).
-RELATIVE_TOLERANCE = 1e-13
+#: A bracket is narrow enough at RELATIVE_TOLERANCE of its end's magnitude plus
+#: RANGE_TOLERANCE of the lever's range (for a threshold at zero): a damper's rating of
+#: 250 N·s/m to 10⁻⁷ N·s/m in a range of 10⁶, the growth there zero to 10⁻⁹/s. 1e-13 of
+#: both cost 8 % more evaluations.
+RELATIVE_TOLERANCE = 1e-10
+RANGE_TOLERANCE = 1e-13
 #: Batches of at least this many cases run on every core: a case takes about a hundred
 #: growth evaluations, so a small batch already pays for the threads.
 PARALLEL_THRESHOLD = 16
@@ -307,7 +313,7 @@ def _refine(
     last = 0  # which end the previous step moved: -1 lo, +1 hi
     for it in range(MAX_REFINEMENTS):
         width = abs(hi - lo)
-        if width <= RELATIVE_TOLERANCE * (max(abs(lo), abs(hi)) + scale):
+        if width <= RELATIVE_TOLERANCE * max(abs(lo), abs(hi)) + RANGE_TOLERANCE * scale:
             break
         bisect = False
         if it > 0 and it % 3 == 0:

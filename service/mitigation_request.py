@@ -11,7 +11,7 @@ import numpy as np
 
 from domain.mitigation import Lever, Thresholds, lever_thresholds
 from domain.prediction import SquealPrediction, predict
-from domain.stability import stability_analysis
+from domain.stability import StabilityAnalysis, stability_analysis
 from domain.wheel_modes import dominant_modes
 from service.batch_rows import CaseRows, read_batch, read_case
 from service.case_input import WheelRows
@@ -67,9 +67,9 @@ _Mitigation = struct_for(Mitigation, omit_defaults=True)
 _Mode = struct_for(WheelModeMitigation)
 
 
-def _direction(to: np.ndarray[Any, Any], current: np.ndarray[Any, Any]) -> list[list[int]]:
+def _direction(to: np.ndarray[Any, Any], current: np.ndarray[Any, Any]) -> list[int]:
     code = np.where(to > current, 1, np.where(to < current, 2, 0))
-    found: list[list[int]] = np.where(np.isnan(to), 3, code).tolist()
+    found: list[int] = np.where(np.isnan(to), 3, code).ravel().tolist()
     return found
 
 
@@ -80,19 +80,38 @@ def _relative(to: np.ndarray[Any, Any], current: np.ndarray[Any, Any]) -> Any:
 
 @dataclass(frozen=True)
 class _Levers:
-    """Every lever of every row as lists (NaN for null: the encoder writes it so), ready to
-    place in answers."""
+    """Every lever of every row as flat lists, row by row (lever k of row i at i·levers + k;
+    NaN for null: the encoder writes it so), ready to place in answers. Flat, and each
+    lever's range one shared list where the batch has one: ten thousand rows' nested lists
+    kept the cyclic collector busy for longer than the answers took to build."""
 
-    current: list[list[float]]
-    threshold: list[list[float]]
-    change: list[list[float]]
-    direction: list[list[int]]
-    feasible: list[list[bool]]
-    level: list[list[float]]
-    low: list[list[float]]
-    high: list[list[float]]
-    order: list[list[int]]  #: each row's levers, ranked
+    levers: int  #: levers per row
+    current: list[float]
+    threshold: list[float]
+    change: list[float]
+    direction: list[int]
+    feasible: list[bool]
+    level: list[float]
+    ranges: list[list[float]]
+    order: list[int]  #: each row's levers, ranked (lever numbers, row by row)
     target: list[Any] | None  #: each row's and lever's LeverTarget struct
+
+
+def _ranges(low: np.ndarray[Any, Any], high: np.ndarray[Any, Any]) -> list[list[float]]:
+    """Each row's and lever's [low, high]: one list for a lever whose range is the batch's."""
+    rows, levers = low.shape
+    columns: list[list[list[float]]] = []
+    for k in range(levers):
+        lo, hi = low[:, k], high[:, k]
+        if (
+            rows
+            and np.array_equal(lo, lo[:1].repeat(rows), equal_nan=True)
+            and (np.array_equal(hi, hi[:1].repeat(rows), equal_nan=True))
+        ):
+            columns.append([[float(lo[0]), float(hi[0])]] * rows)
+        else:
+            columns.append(np.stack([lo, hi], axis=-1).tolist())
+    return [columns[k][i] for i in range(rows) for k in range(levers)]
 
 
 def _levers(t: Thresholds, targeted: bool) -> _Levers:
@@ -106,27 +125,24 @@ def _levers(t: Thresholds, targeted: bool) -> _Levers:
     targets = None
     if targeted:
         targets = [
-            [
-                _Target(value=v, change=c, direction=_DIRECTIONS[d], feasible=v == v)
-                for v, c, d in zip(*row, strict=True)
-            ]
-            for row in zip(
-                t.target.tolist(),
-                _relative(t.target, t.current).tolist(),
+            _Target(value=v, change=c, direction=_DIRECTIONS[d], feasible=v == v)
+            for v, c, d in zip(
+                t.target.ravel().tolist(),
+                _relative(t.target, t.current).ravel().tolist(),
                 _direction(t.target, t.current),
                 strict=True,
             )
         ]
     return _Levers(
-        current=t.current.tolist(),
-        threshold=t.threshold.tolist(),
-        change=change.tolist(),
+        levers=len(t.levers),
+        current=t.current.ravel().tolist(),
+        threshold=t.threshold.ravel().tolist(),
+        change=change.ravel().tolist(),
         direction=_direction(t.threshold, t.current),
-        feasible=np.isfinite(t.threshold).tolist(),
-        level=t.level_after.tolist(),
-        low=t.low.tolist(),
-        high=t.high.tolist(),
-        order=order.tolist(),
+        feasible=np.isfinite(t.threshold).ravel().tolist(),
+        level=t.level_after.ravel().tolist(),
+        ranges=_ranges(t.low, t.high),
+        order=order.ravel().tolist(),
         target=targets,
     )
 
@@ -136,28 +152,29 @@ _NAMES = [LEVER_FIELDS[lever] for lever in BOUNDS]
 
 
 def _lever_answers(v: _Levers, row: int, mode: int | None) -> list[Any]:
-    current, threshold, change = v.current[row], v.threshold[row], v.change[row]
-    direction, feasible, level = v.direction[row], v.feasible[row], v.level[row]
-    low, high = v.low[row], v.high[row]
-    targets = v.target[row] if v.target is not None else None
+    current, threshold, change = v.current, v.threshold, v.change
+    direction, feasible, level, ranges = v.direction, v.feasible, v.level, v.ranges
+    targets = v.target
+    first = row * v.levers
     answers = []
-    for k in v.order[row]:
+    for k in v.order[first : first + v.levers]:
         name, field = _NAMES[k]
         if mode is not None and field == "wheel.damping":
             field = f"wheel.modes.{mode}.damping"
+        at = first + k
         answer = _Lever(
             lever=name,
             field=field,
-            current=current[k],
-            threshold=threshold[k],
-            change=change[k],
-            direction=_DIRECTIONS[direction[k]],
-            feasible=feasible[k],
-            spl_after=level[k],
-            range=[low[k], high[k]],
+            current=current[at],
+            threshold=threshold[at],
+            change=change[at],
+            direction=_DIRECTIONS[direction[at]],
+            feasible=feasible[at],
+            spl_after=level[at],
+            range=ranges[at],
         )
         if targets is not None:
-            answer.target = targets[k]
+            answer.target = targets[at]
         answers.append(answer)
     return answers
 
@@ -171,7 +188,7 @@ class _Rows:
     growth_rate: list[float]
     spl: list[float]
     frequency: list[float]
-    optimum: dict[str, list[float]]
+    optimum: list[Any]  #: each row's Optimum struct
     levers: _Levers  #: of each row (a case, or a wheel mode)
     wheel_levers: _Levers | None  #: of each case whose wheel has several modes' rows
 
@@ -184,14 +201,23 @@ class _Rows:
             "spl": self.spl[row],
             "frequency": self.frequency[row],
             "levers": _lever_answers(levers, at, mode),
-            "optimum": _Optimum(**{k: v[row] for k, v in self.optimum.items()}),
+            "optimum": self.optimum[row],
         }
 
 
 def _case_answer(r: _Rows, case: int, case_id: str | None, wheels: WheelRows | None) -> Any:
     if wheels is None or not wheels.given[case]:
         row = case if wheels is None else wheels.starts[case]
-        answer = _Mitigation(**r.fields(row, None, r.levers, row))
+        squeal = r.squeal[row]
+        answer = _Mitigation(
+            squeal=squeal,
+            kind="mitigation" if squeal else "margin",
+            growth_rate=r.growth_rate[row],
+            spl=r.spl[row],
+            frequency=r.frequency[row],
+            levers=_lever_answers(r.levers, row, None),
+            optimum=r.optimum[row],
+        )
     else:
         # The wheel's levers: those that change its verdict, its modes' largest growth.
         assert r.wheel_levers is not None
@@ -216,6 +242,15 @@ def _case_answer(r: _Rows, case: int, case_id: str | None, wheels: WheelRows | N
     return answer
 
 
+def _optima(a: StabilityAnalysis) -> list[Any]:
+    columns = optimum_columns(a)
+    names = list(columns)
+    return [
+        _Optimum(**dict(zip(names, values, strict=True)))
+        for values in zip(*columns.values(), strict=True)
+    ]
+
+
 def _answers(
     rows: CaseRows, target_spl: float | None, p: SquealPrediction | None = None
 ) -> list[Any]:
@@ -238,7 +273,7 @@ def _answers(
         growth_rate=p.growth_rate.tolist(),
         spl=p.spl.tolist(),
         frequency=p.frequency.tolist(),
-        optimum=optimum_columns(stability_analysis(rows.batch)),
+        optimum=_optima(stability_analysis(rows.batch)),
         levers=_levers(lever_thresholds(rows.batch, BOUNDS, target_spl), targeted),
         wheel_levers=wheel_levers,
     )
