@@ -1,14 +1,16 @@
 """How often the thresholds' bracket search (docs/MODEL.md §12) finds the change of verdict
-nearest the case's value, against a dense grid of predictions: 4,000 random cases (the
+nearest the case's value, against a dense grid of predictions: 2,000 random cases (the
 tests' generator), each lever's range searched sampled by 2,001 even points and 400 points on each
 side lengthening geometrically from 10⁻⁶ of the way, the grid's nearest change of verdict
 (walking out from the case's value, stopping where the model has no prediction, as the
 search does) compared with the search's threshold.
 
 Run: ``.venv/bin/python bench/scan_resolution.py [--cases N]``. Prints, per lever, the
-share of cases where both agree (the same threshold to within the grid's step there, or
-neither finds one), where the search missed a nearer change (a band narrower than its
-steps), and how far those lay (a share of the lever's range).
+share of the cases where the grid or the search finds a change of verdict in which both
+give the same threshold (to within the grid's step there), the cases where neither finds
+one or the lever has no range (the sliding slope with ξ_o ≤ ξ_c), those where the search
+missed a nearer change (a band narrower than its steps), and how far those lay (a share of
+the lever's range, measured linearly also for the levers scanned in log space).
 """
 
 from __future__ import annotations
@@ -56,6 +58,7 @@ def grid_change(
     squeal = p.growth_rate > 0
     known = p.unpredictable() == Unpredictable.NONE
     at = int(np.searchsorted(grid, start))
+    assert grid[at] == start
     own = squeal[at]
     best, step = np.nan, 0.0
     for direction in (1, -1):
@@ -71,7 +74,7 @@ def grid_change(
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--cases", type=int, default=4000)
+    parser.add_argument("--cases", type=int, default=2000)
     n = parser.parse_args().cases
     batch = random_cases(np.random.default_rng(2026), n)
     t0 = time.perf_counter()
@@ -80,35 +83,39 @@ def main() -> None:
     computed = predict(batch).unpredictable() == Unpredictable.NONE
     print(f"{n} random cases, {int(computed.sum())} with a prediction; search {search:.2f} s\n")
     print(
-        "| lever | agree | search missed a nearer change | grid missed one "
-        "| misses' distance (of the range) |"
+        "| lever | the same threshold, of the cases where either finds one | neither finds one "
+        "| no range | search missed a nearer change | grid missed one "
+        "| misses' distance (share of the range) |"
     )
-    print("|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|")
     for k, lever in enumerate(BOUNDS):
-        agree = missed = grid_missed = 0
+        agree = missed = grid_missed = without = neither = 0
         distances: list[float] = []
         for i in np.flatnonzero(computed):
             start, ours = t.current[i, k], t.threshold[i, k]
             if np.isnan(start) or np.isnan(t.low[i, k]):
-                agree += int(np.isnan(ours))
+                assert np.isnan(ours), (i, lever)  # no range searched: no threshold
+                without += 1
                 continue
             low, high = float(t.low[i, k]), float(t.high[i, k])  # the search's own range
             theirs, step = grid_change(batch, int(i), lever, float(start), low, high)
-            neither = np.isnan(theirs) and np.isnan(ours)
-            if neither or abs(ours - theirs) <= step:  # NaN compares False
+            if np.isnan(theirs) and np.isnan(ours):
+                neither += 1
+            elif abs(ours - theirs) <= step:  # NaN compares False
                 agree += 1
             elif np.isnan(ours) or abs(theirs - start) < abs(ours - start):
                 missed += 1
                 distances.append(abs(theirs - start) / (high - low))
             else:
                 grid_missed += 1
-        total = agree + missed + grid_missed
+        total = agree + missed + grid_missed  # where either finds a change
         spread = (
             f"median {np.median(distances):.3f}, least {min(distances):.2g}" if distances else "-"
         )
+        share = f"{agree / total:.2%} of {total}" if total else "-"
         print(
-            f"| {lever.name.lower()} | {agree / total:.2%} | {missed} ({missed / total:.2%}) "
-            f"| {grid_missed} | {spread} |"
+            f"| {lever.name.lower()} | {share} | {neither} | {without} | {missed} "
+            f"({missed / max(total, 1):.2%}) | {grid_missed} | {spread} |"
         )
 
 

@@ -61,11 +61,11 @@ class Objective(IntEnum):
 
 
 #: Steps of the bracket search from the case's value to each bound. They lengthen by
-#: SCAN_GROWTH each, so that the first is 1/137 of the way and the last 0.44 of it: a small
+#: SCAN_GROWTH each, so that the first is 1/137 of the way and the last 0.45 of it: a small
 #: change (the one that matters) is found as finely as by 137 even steps, a far one coarser;
 #: a lever without a threshold costs 16 evaluations. 16 steps of 1.25 cost 32; against a
-#: dense grid (bench/scan_resolution.py) they agreed on 99.95-100 % of cases per lever (the
-#: contact angle 93.6 %), these on 99.35-100 % (91.3 %): the misses are narrow far bands.
+#: dense grid (bench/scan_resolution.py, cases with a change) they agreed on 99.8-100 % per
+#: lever (the contact angle 79.7 %), these on 98.1-100 % (72.6 %): misses are narrow bands.
 SCAN_STEPS = 8
 SCAN_GROWTH = 1.8
 #: Golden-section steps probing where the objective came near zero between scan steps

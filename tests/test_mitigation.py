@@ -12,7 +12,7 @@ import pytest
 from conftest import random_cases
 from domain.batch import CaseBatch
 from domain.linearisation import linearise
-from domain.mitigation import RELATIVE_TOLERANCE, Lever, lever_thresholds
+from domain.mitigation import Lever, lever_thresholds
 from domain.parameters import MEEHAN2020
 from domain.prediction import Unpredictable, predict
 
@@ -124,11 +124,9 @@ def test_every_threshold_put_back_stops_the_growth(slopes: str) -> None:
             assert (at > 0) != (g0 > 0), (i, lever, g0, at)
             if slopes == "bilinear" and abs(at) > 1e-6 * max(1.0, abs(g0)):
                 # The bilinear curve's slope jumps at ξ_o = ξ_c, and the growth with it:
-                # there the threshold is the jump, to the root finder's width (its tolerance
-                # of the value; of the range, 10^-13, below it here).
-                assert p.nominal_creepage[0] == pytest.approx(
-                    batch.critical_creep[i], rel=10 * RELATIVE_TOLERANCE
-                )
+                # there the threshold is the jump, to the root finder's width (10^-10 of the
+                # value; 10^-13 of the range, below it here).
+                assert p.nominal_creepage[0] == pytest.approx(batch.critical_creep[i], rel=1e-9)
                 continue
             assert abs(at) <= 1e-6 * max(1.0, abs(g0)), (i, lever, g0, at)
             checked += 1

@@ -242,10 +242,11 @@ def test_a_stream_of_200000_rows_in_constant_memory(tmp_path: Path) -> None:
     growth = max(rss for _, rss in samples) - warm
     late = max(rss for _, rss in samples) - half
     assert size > 80e6, size  # the answer is large: holding it would show
-    # Flat, not proportional: an answer held whole would add its 89 MB, half of it in the
-    # stream's second half; the allocator's own noise is a few MB.
+    # Flat, not proportional: an answer held whole would add its 89 MB, 45 MB of it in the
+    # stream's second half. The allocator's own noise: a few MB on an idle machine, up to
+    # 25 MB (in either half) measured with both cores busy beside the test (an AMD EPYC).
     shown = f"server RSS grew {growth / 1e6:.1f} MB, {late / 1e6:.1f} MB in the second half"
-    assert growth < 32e6 and late < 16e6, shown
+    assert growth < 48e6 and late < 32e6, shown
 
 
 async def test_a_broken_row_in_a_later_block_is_its_own(
