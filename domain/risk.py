@@ -59,28 +59,35 @@ class Distribution:
     low: float = -math.inf
     high: float = math.inf
 
-    def _frozen(self) -> Any:
+    def _law(self) -> tuple[Any, tuple[float, ...], float, float]:
+        """The scipy distribution with its shape parameters, loc and scale: called with
+        them rather than frozen, since freezing one builds its docstring (about 1 ms, which
+        a batch's thousand cases × fields paid three times each)."""
         p = self.parameters
         if self.kind == "uniform":
-            return stats.uniform(loc=p[0], scale=p[1] - p[0])
+            return stats.uniform, (), p[0], p[1] - p[0]
         if self.kind == "normal":
-            return stats.norm(loc=p[0], scale=p[1])
+            return stats.norm, (), p[0], p[1]
         if self.kind == "lognormal":
-            return stats.lognorm(s=p[1], scale=p[0])
-        return stats.triang(c=(p[1] - p[0]) / (p[2] - p[0]), loc=p[0], scale=p[2] - p[0])
+            return stats.lognorm, (p[1],), 0.0, p[0]
+        return stats.triang, ((p[1] - p[0]) / (p[2] - p[0]),), p[0], p[2] - p[0]
+
+    def _cdf(self, x: Any) -> Any:
+        law, shape, loc, scale = self._law()
+        return law.cdf(x, *shape, loc=loc, scale=scale)
 
     def mass(self) -> float:
         """The probability the untruncated distribution puts inside ``[low, high]``."""
-        d = self._frozen()
-        return float(d.cdf(self.high) - d.cdf(self.low))
+        return float(self._cdf(self.high) - self._cdf(self.low))
 
     def quantile(self, u: Array) -> Array:
         """The values of unit samples ``u``: the inverse distribution function of the
         distribution truncated to ``[low, high]`` (``u`` mapped onto ``[F(low), F(high)]``),
         which keeps a low-discrepancy design's spread."""
-        d = self._frozen()
-        lo, hi = d.cdf(self.low), d.cdf(self.high)
-        x: Array = np.clip(d.ppf(lo + np.asarray(u) * (hi - lo)), self.low, self.high)
+        law, shape, loc, scale = self._law()
+        lo, hi = self._cdf(self.low), self._cdf(self.high)
+        q = lo + np.asarray(u) * (hi - lo)
+        x: Array = np.clip(law.ppf(q, *shape, loc=loc, scale=scale), self.low, self.high)
         return x
 
 
