@@ -142,53 +142,102 @@ def _open(path: str) -> Any:
 
 
 def _serve(args: argparse.Namespace) -> int:
-    """The API and the simulation workers: one command, nothing else to start.
+    """The API and the simulation workers: one command, nothing else to start; with
+    ``--workers 0`` the API alone (its jobs run by ``squeal worker`` processes anywhere that
+    reach the same queue and store).
 
-    In this order, so that a start that cannot be this data directory's only server touches
-    nothing: the data directory's lock, the listening socket, then the recovery of
-    interrupted jobs, the workers and the API.
+    In this order, so that a start that cannot serve touches nothing: the data directory's
+    lock (all-in-one only: one such server a data directory), the listening socket, the store
+    (migrated) and the queue, the jobs of a server killed before queued again, the workers
+    and the API.
     """
     import math
     import multiprocessing
 
     import uvicorn
 
+    from service import logs
     from service.http_server import http_protocol
-    from service.jobs import readiness
-    from service.jobs.huey_app import job_queue, recover
+    from service.jobs.huey_app import job_queue
     from service.jobs.worker_process import load_kernels
 
     settings = get_settings()
-    workers = args.workers or settings.workers
-    lock = _own_data_directory(settings.data_dir)
+    workers = args.workers if args.workers is not None else settings.workers
+    lock = _own_data_directory(settings.data_dir) if workers else None
     host = args.host or settings.host
     port = args.port if args.port is not None else settings.port
     sock = _listen(host, port)
-    readiness.clear()
-    requeued = recover()
+    log_config = logs.configure(settings.log_format, args.log_level)
+    requeued = _open_store()
     if requeued:
-        print(f"squeal: {requeued} queued or interrupted job(s) queued again", file=sys.stderr)
+        print(f"squeal: {requeued} interrupted or lost job(s) queued again", file=sys.stderr)
     # The analytical kernels loaded before the first request (the engine's, which starts a
     # thread pool, only after the fork, at the first ?amplitude=simulate).
     load_kernels(engine=False)
-    consumer = multiprocessing.get_context("fork").Process(
-        target=_workers, args=(job_queue().huey, workers, sock), name="squeal-workers"
-    )
-    consumer.start()
+    consumer = None
+    if workers:
+        consumer = multiprocessing.get_context("fork").Process(
+            target=_workers, args=(job_queue().huey, workers, sock), name="squeal-workers"
+        )
+        consumer.start()
     try:
         config = uvicorn.Config(
             "service.main:app",
             log_level=args.log_level,
+            log_config=log_config,
             timeout_keep_alive=math.ceil(settings.keep_alive_timeout),
             http=http_protocol(settings.header_timeout),
         )
         uvicorn.Server(config).run(sockets=[sock])
     finally:
-        consumer.terminate()
-        consumer.join(10)
-        if consumer.is_alive():
-            consumer.kill()
-        lock.close()
+        if consumer is not None:
+            consumer.terminate()
+            consumer.join(10)
+            if consumer.is_alive():
+                consumer.kill()
+        if lock is not None:
+            lock.close()
+    return 0
+
+
+def _open_store() -> int:
+    """The store opened (its schema migrated) and the queue reached, expired jobs deleted, and
+    what lapsed or got lost queued again; how many were. CliError if either cannot be
+    reached."""
+    import time
+
+    from service.jobs.huey_app import queue_depth
+    from service.jobs.leases import reap
+    from service.jobs.store import job_store
+
+    settings = get_settings()
+    try:
+        store = job_store()
+        queue_depth()
+    except ValueError as exc:  # a URL of no known storage
+        raise CliError(str(exc), SERVE_REFUSED) from None
+    except Exception as exc:
+        raise CliError(
+            f"cannot reach the job store or queue: {type(exc).__name__}: {exc}", SERVE_REFUSED
+        ) from None
+    store.purge_finished(time.time() - settings.job_retention)
+    reaped = reap(store)
+    return len(reaped.requeued) + len(reaped.strays)
+
+
+def _worker(args: argparse.Namespace) -> int:
+    """Simulation workers alone, on any host that reaches the queue and the store."""
+    from service import logs
+    from service.jobs.huey_app import job_queue
+    from service.jobs.worker_process import run_consumer
+
+    settings = get_settings()
+    concurrency = args.concurrency if args.concurrency is not None else settings.workers
+    if concurrency < 1:
+        raise CliError("--concurrency wants at least 1 worker process")
+    logs.configure(settings.log_format, args.log_level)
+    _open_store()
+    run_consumer(job_queue().huey, concurrency, tied_to_parent=False)
     return 0
 
 
@@ -214,7 +263,7 @@ def _workers(huey: Any, workers: int, listening: Any) -> None:
     from service.jobs.worker_process import run_consumer
 
     listening.close()
-    run_consumer(huey, workers)
+    run_consumer(huey, workers, tied_to_parent=True)
 
 
 def _own_data_directory(data_dir: Any) -> Any:
@@ -345,9 +394,22 @@ def build_parser() -> argparse.ArgumentParser:
     serve = sub.add_parser("serve", help="start the REST service")
     serve.add_argument("--host")
     serve.add_argument("--port", type=int)
-    serve.add_argument("--workers", type=int, help="simulation worker processes")
+    serve.add_argument(
+        "--workers",
+        type=int,
+        help="simulation worker processes (default SQUEAL_WORKERS, the cores; 0: the API "
+        "alone, its jobs run by `squeal worker`)",
+    )
     serve.add_argument("--log-level", default="info")
     serve.set_defaults(func=_serve)
+    worker = sub.add_parser(
+        "worker", help="run simulation workers only, for the queue and store configured"
+    )
+    worker.add_argument(
+        "--concurrency", type=int, help="worker processes (default SQUEAL_WORKERS, the cores)"
+    )
+    worker.add_argument("--log-level", default="info")
+    worker.set_defaults(func=_worker)
     warmup = sub.add_parser("warmup", help="compile the kernels into their on-disk cache")
     warmup.set_defaults(func=_warmup)
     predict = sub.add_parser(

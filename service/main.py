@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
-from fastapi import FastAPI
-from fastapi_offline import FastAPIOffline
+import time
 
-from service import allocator, auth, openapi_spec, problems
-from service.jobs import readiness
-from service.jobs.store import iso
+from fastapi import FastAPI, Response
+from fastapi_offline import FastAPIOffline
+from starlette.concurrency import run_in_threadpool
+
+from service import allocator, auth, logs, metrics, openapi_spec, problems
+from service.jobs.leases import live
+from service.jobs.store import iso, job_store
 from service.openapi_spec import problem_responses
 from service.problems import ProblemError
-from service.routers import mitigate, predict, presets, risk, simulate, stability
+from service.routers import campaigns, mitigate, predict, presets, risk, simulate, stability
 from service.schemas import Readiness
 
 TAGS = [
@@ -18,6 +21,7 @@ TAGS = [
     {"name": "stability", "description": "Mode coupling regime and modal damping."},
     {"name": "risk", "description": "Squeal risk under uncertain inputs."},
     {"name": "simulate", "description": "Nonlinear time-domain simulation jobs."},
+    {"name": "campaigns", "description": "Many simulations submitted, followed and read as one."},
     {"name": "presets", "description": "Published parameter sets."},
     {"name": "meta", "description": "Service health."},
 ]
@@ -37,11 +41,15 @@ def create_app() -> FastAPI:
     )
     problems.install(app)
     app.add_middleware(auth.ApiKeys)
+    # Added last, so run first: every answer, a 401 included, is counted and has its id.
+    app.add_middleware(metrics.RequestMetrics)
+    app.add_middleware(logs.RequestIds)
     app.include_router(predict.router)
     app.include_router(stability.router)
     app.include_router(risk.router)
     app.include_router(mitigate.router)
     app.include_router(simulate.router)
+    app.include_router(campaigns.router)
     app.include_router(presets.router)
 
     @app.get("/health", tags=["meta"], operation_id="health")
@@ -57,16 +65,36 @@ def create_app() -> FastAPI:
         responses=problem_responses(503),
     )
     async def ready() -> Readiness:
-        """Readiness: the simulation workers have loaded their kernel (on the first start after
-        an install, compiling it takes about 20 s), so a job starts at once."""
-        since = readiness.ready_since()
-        if since is None:
+        """Readiness: a live simulation worker (on any host) has loaded its kernel (on the
+        first start after an install, compiling it takes minutes), so a job starts at once."""
+        workers = live(await run_in_threadpool(job_store().workers), time.time())
+        loaded = [w.ready_at for w in workers if w.ready_at is not None]
+        if not loaded:
             raise ProblemError(
                 503,
-                "The simulation workers are still loading their kernel.",
+                "No simulation worker has its kernel loaded yet"
+                + (" (they are loading it)." if workers else " (none is running)."),
                 headers={"Retry-After": "1"},
             )
-        return Readiness(status="ready", workers_ready_at=iso(since) or "")
+        return Readiness(
+            status="ready",
+            workers_ready_at=iso(min(loaded)) or "",
+            live_workers=sum(w.concurrency for w in workers),
+        )
+
+    @app.get(
+        "/metrics",
+        tags=["meta"],
+        operation_id="metrics",
+        response_class=Response,
+        responses={200: {"content": {"text/plain": {"schema": {"type": "string"}}}}},
+    )
+    async def metrics_text() -> Response:
+        """Prometheus text format: requests by route and status with latency histograms
+        (this replica's), jobs by state, queue depth, live workers and job run times (the
+        store's, the same on every replica)."""
+        body, media = await run_in_threadpool(metrics.exposition)
+        return Response(body, media_type=media)
 
     openapi_spec.install(app)
     allocator.tune_garbage_collector()  # last: the app's own objects are start-up's too

@@ -15,6 +15,7 @@ from service.auth import OPEN_PATHS
 from service.problems import PROBLEM_JSON, status_title
 from service.schemas import (
     BatchRequest,
+    CampaignRequest,
     Case,
     Problem,
     RiskBatchRequest,
@@ -38,6 +39,19 @@ def _examples(model: type[BaseModel]) -> dict[str, Any]:
             "presets": {
                 "summary": "One case of each preset",
                 "value": {"cases": [{"preset": n} for n in PRESETS]},
+            }
+        }
+    if model is CampaignRequest:
+        return {
+            "contact-angles": {
+                "summary": "Table 1 at five contact angles, one second each",
+                "value": {
+                    "cases": [
+                        {"id": f"angle-{a:.2f}", "preset": name, "contact": {"angle": a}}
+                        for a in (0.0, 0.05, 0.1, 0.15, 0.2)
+                    ],
+                    "simulation": {"duration": 1.0, "max_points": 200},
+                },
             }
         }
     if model is SimulationRequest:

@@ -8,7 +8,7 @@ them, so the domain's codes and the schema's choices cannot drift apart.
 from __future__ import annotations
 
 import math
-from enum import IntEnum, IntFlag
+from enum import IntEnum, IntFlag, StrEnum
 from typing import TYPE_CHECKING, Annotated, Any, Literal, TypeAlias, get_origin
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
@@ -1005,7 +1005,10 @@ class Mitigation(MitigationFields, _CaseId):
 
 class Readiness(_Output):
     status: Literal["ready"]
-    workers_ready_at: str = Field(description="When a worker had its kernel loaded.")
+    workers_ready_at: str = Field(
+        description="When the first live worker had its kernel loaded (ISO 8601, UTC)."
+    )
+    live_workers: int = Field(description="Worker processes whose supervisor beat within a lease.")
 
 
 class PresetSummary(_Output):
@@ -1106,7 +1109,8 @@ class JobProblem(_Output):
     code: str | None = Field(
         default=None,
         description="Why the job failed: step_budget, time_budget, step_too_small, non_finite "
-        "(the case could not be completed) or internal.",
+        "(the case could not be completed), worker_lost (the lease of its last attempt ran "
+        "out: SQUEAL_MAX_ATTEMPTS) or internal.",
     )
 
 
@@ -1132,6 +1136,15 @@ class Job(_Output):
         description="When the finished job and its result are deleted (the service's "
         "retention after finished_at); null while it runs.",
     )
+    attempts: int = Field(
+        default=0,
+        description="Runs started: more than 1 where a worker died (or was cut off) and the "
+        "job was queued again, at most SQUEAL_MAX_ATTEMPTS.",
+    )
+    campaign_id: str | None = Field(default=None, description="Its campaign, if any.")
+    request_id: str | None = Field(
+        default=None, description="The X-Request-ID of the request that submitted it."
+    )
 
 
 class JobSummary(_Output):
@@ -1148,6 +1161,76 @@ class JobList(_Output):
     total: int
     limit: int
     offset: int
+
+
+#: Most cases of one campaign.
+MAX_CAMPAIGN_CASES = 10_000
+
+
+class CampaignRequest(_Input):
+    """Cases to simulate with the same run settings, submitted, followed and read as one."""
+
+    cases: list[Case] = Field(
+        min_length=1,
+        max_length=MAX_CAMPAIGN_CASES,
+        description=f"The cases, 1 to {MAX_CAMPAIGN_CASES:,}, each with its own id (unique "
+        "within the campaign): a job each.",
+    )
+    simulation: SimulationSettings | None = None
+
+
+class CampaignStatus(StrEnum):
+    """Where a campaign is: queued (no job started), running, or finished as succeeded
+    (every job), failed (some job failed) or cancelled (some job cancelled, none failed)."""
+
+    QUEUED = "queued"
+    RUNNING = "running"
+    SUCCEEDED = "succeeded"
+    FAILED = "failed"
+    CANCELLED = "cancelled"
+
+
+class CampaignCounts(_Output):
+    queued: int
+    running: int
+    succeeded: int
+    failed: int
+    cancelled: int
+
+
+class Campaign(_Output):
+    id: str
+    status: CampaignStatus
+    total: int = Field(description="Cases (jobs) of the campaign.")
+    counts: CampaignCounts = Field(description="Its jobs by state.")
+    progress: float = Field(
+        description="Completed fraction, 0..1: finished jobs count whole, running ones by "
+        "their progress."
+    )
+    created_at: str
+    finished_at: str | None = Field(description="When its last job ended; null until then.")
+    results: str = Field(description="Where its results are (GET).")
+
+
+class CampaignResult(_Output):
+    id: str = Field(description="The case's id.")
+    job_id: str = Field(description="Its job (GET /simulate/{job_id}: the history).")
+    status: JobStatus
+    velocity_amplitude: float | None = Field(
+        description="Half the peak-to-peak wheel velocity over the final settled cycles [m/s]."
+    )
+    spl: float | None = Field(description="(9) of that amplitude [dB].")
+    frequency: float | None = Field(description="Oscillation frequency, final cycles [Hz].")
+    growth_rate: float | None = Field(
+        description="Growth rate of the cycle amplitude in the exponential phase [1/s]."
+    )
+    time_to_steady: float | None = Field(description="Time to 90 % of the steady amplitude [s].")
+    error: JobProblem | None = Field(description="Why the job failed; null otherwise.")
+
+
+class CampaignResults(_Output):
+    campaign: Campaign
+    results: list[CampaignResult] = Field(description="A row per case, in the order given.")
 
 
 # ---------------------------------------------------------------- quantities

@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from functools import cache
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -34,8 +34,43 @@ class Settings(BaseSettings):
     data_dir: Path = Field(default=Path("./data"), description="Job store directory.")
     queue_url: str | None = Field(
         default=None,
-        description="Huey storage: absent for the embedded SQLite queue in data_dir, or a "
-        "redis:// URL.",
+        description="The job queue: absent or sqlite: for the embedded SQLite queue in "
+        "data_dir, or redis://host:port/db. It carries job ids only: what it loses is queued "
+        "again from the store.",
+    )
+    store_url: str | None = Field(
+        default=None,
+        description="The job store of record: absent or sqlite: for SQLite in data_dir, or "
+        "postgresql://user@host:port/database (a schema by ?options=-csearch_path%3Dname).",
+    )
+    store_pool_size: int = Field(
+        default=10, ge=1, le=1000, description="Connections of the PostgreSQL store's pool."
+    )
+    lease_duration: float = _duration(
+        30.0,
+        3600,
+        "How long a running job's lease lasts unless its worker renews it (every third of it); "
+        "a job whose lease ran out is queued again",
+    )
+    max_attempts: int = Field(
+        default=3,
+        ge=1,
+        le=100,
+        description="Runs a job may start (a lease that ran out ends one); after the last, "
+        "the job ends failed (code worker_lost).",
+    )
+    node_name: str | None = Field(
+        default=None,
+        min_length=1,
+        max_length=200,
+        description="This machine's name in job leases and worker rows (default: its host "
+        "name). The processes of one machine share it, and no two machines may: a lease "
+        "holder of this machine whose process has ended is taken as gone at once, without "
+        "waiting for its lease to run out.",
+    )
+    log_format: Literal["json", "text"] = Field(
+        default="json",
+        description="Log lines as JSON objects (with the request id) or as plain text.",
     )
     max_job_steps: int = Field(
         default=50_000_000,
@@ -88,7 +123,10 @@ class Settings(BaseSettings):
         30.0, 3600, "Wall time the runs of one ?amplitude=simulate request may take"
     )
     workers: int = Field(
-        default_factory=lambda: os.cpu_count() or 1, ge=1, description="Simulation workers."
+        default_factory=lambda: os.cpu_count() or 1,
+        ge=0,
+        description="Simulation worker processes of `squeal serve` (0: the API alone) and of "
+        "`squeal worker`.",
     )
 
     @property

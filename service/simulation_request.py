@@ -51,6 +51,11 @@ def prepare(body: bytes) -> dict[str, Any]:
     except ValidationError as exc:  # the decoders agree (tests/test_case_input.py); in case
         raise from_validation_errors(exc.errors()) from None
     case = Case.model_validate(request.model_dump(exclude={"simulation"}))
+    return prepare_case(case, request.simulation or SimulationSettings())
+
+
+def prepare_case(case: Case, settings: SimulationSettings) -> dict[str, Any]:
+    """The job request of a validated case and run settings (as :func:`prepare`)."""
     merged = case_input.merged_cases([case], "")
     wheel_mode = None
     if merged.wheels is not None:
@@ -62,7 +67,6 @@ def prepare(body: bytes) -> dict[str, Any]:
         resolved, wheel_mode = merged.row_case(row), row + 1
     else:
         resolved = merged.case(0, curving=False)
-    settings = request.simulation or SimulationSettings()
     batch = case_input.batch_from_stored(resolved)
     # A case /predict refuses (a statically divergent structure) is no simulation either.
     require_computed(predict(batch), "")

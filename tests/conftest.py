@@ -120,3 +120,58 @@ async def client() -> AsyncIterator[httpx.AsyncClient]:
     transport = httpx.ASGITransport(app=app)
     async with httpx.AsyncClient(transport=transport, base_url="http://test") as c:
         yield c
+
+
+# ------------------------------------------------------------------ real servers
+
+#: The servers the backend tests run against: .ci/run sets both (CI runs beside a PostgreSQL
+#: and a Redis); elsewhere those tests skip, saying why.
+POSTGRES_URL = os.environ.get("SQUEAL_TEST_POSTGRES_URL")
+REDIS_URL = os.environ.get("SQUEAL_TEST_REDIS_URL")
+
+NO_POSTGRES = "SQUEAL_TEST_POSTGRES_URL is unset: no PostgreSQL to test against (.ci/run sets it)"
+NO_REDIS = "SQUEAL_TEST_REDIS_URL is unset: no Redis to test against (.ci/run sets it)"
+
+
+def with_schema(url: str, schema: str) -> str:
+    """A libpq URL whose sessions use ``schema`` (search_path) alone."""
+    return f"{url}{'&' if '?' in url else '?'}options=-csearch_path%3D{schema}"
+
+
+@pytest.fixture
+def postgres_url() -> Iterator[str]:
+    """A PostgreSQL URL of a schema of this test's own, dropped after it."""
+    if not POSTGRES_URL:
+        pytest.skip(NO_POSTGRES)
+    import uuid
+
+    import psycopg
+
+    schema = f"squeal_test_{uuid.uuid4().hex[:12]}"
+    with psycopg.connect(POSTGRES_URL, autocommit=True) as db:
+        db.execute(f"create schema {schema}")
+    yield with_schema(POSTGRES_URL, schema)
+    with psycopg.connect(POSTGRES_URL, autocommit=True) as db:
+        db.execute(f"drop schema {schema} cascade")
+
+
+_redis_databases = iter(range(1_000_000))
+
+
+@pytest.fixture
+def redis_url() -> Iterator[str]:
+    """A Redis URL of a database of this test's own (1–15 in turn, emptied before and after;
+    database 0 is left alone)."""
+    if not REDIS_URL:
+        pytest.skip(NO_REDIS)
+    import redis
+
+    base = REDIS_URL.rstrip("/")
+    if base.rsplit("/", 1)[-1].isdigit():  # a database given in the URL: ours replaces it
+        base = base.rsplit("/", 1)[0]
+    url = f"{base}/{1 + next(_redis_databases) % 15}"
+    client = redis.Redis.from_url(url)
+    client.flushdb()
+    yield url
+    client.flushdb()
+    client.close()

@@ -296,11 +296,17 @@ def test_a_second_server_on_a_served_data_directory_refuses_and_touches_nothing(
 
 
 def test_a_start_that_cannot_listen_runs_no_recovery(tmp_path: Path) -> None:
-    from service.jobs.store import SqliteJobStore
+    from service.jobs.databases import SqliteDatabase
+    from service.jobs.leases import node
+    from service.jobs.store import SqlJobStore
 
-    store = SqliteJobStore(tmp_path / "squeal.db")
+    store = SqlJobStore(SqliteDatabase(tmp_path / "squeal.db"))
     job = store.create({"case": {}, "simulation": {}})
-    assert store.claim(job.id) is not None  # as if its server had been killed mid-run
+    gone = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True
+    )
+    # As if its server had been killed mid-run: its holder's process is gone.
+    assert store.claim(job.id, f"{node()}/{int(gone.stdout)}", lease=600) is not None
     with socket.socket() as busy:
         busy.bind(("127.0.0.1", 0))
         busy.listen()
@@ -317,21 +323,25 @@ def test_ready_once_the_workers_have_their_kernel(server: Server) -> None:
         assert body["status"] == "ready" and body["workers_ready_at"]
 
 
-def test_a_worker_killed_mid_job_fails_that_job_and_the_service_runs_on(server: Server) -> None:
-    from service.jobs.store import SqliteJobStore
+def test_a_worker_killed_mid_job_is_run_again_and_the_service_runs_on(server: Server) -> None:
+    from service.jobs.databases import SqliteDatabase
+    from service.jobs.store import SqlJobStore
 
-    store = SqliteJobStore(server.data_dir / "squeal.db")
+    store = SqlJobStore(SqliteDatabase(server.data_dir / "squeal.db"))
+    body = {**LONG, "simulation": {"duration": 5, "max_points": 100}}
     with server.client() as c:
-        job = submit(c, LONG)
+        job = submit(c, body)
         wait(c, job["id"], ("running",))
         stored = store.get(job["id"])
-        assert stored is not None and stored.worker is not None
-        assert stored.worker in processes_of(server)
-        os.kill(stored.worker, signal.SIGKILL)  # as the kernel's OOM killer would
-        ended = wait(c, job["id"], ("succeeded", "failed", "cancelled"), deadline=10)
-        assert ended["status"] == "failed"
-        assert (ended["error"]["code"], ended["error"]["status"]) == ("worker_lost", 500)
-        # Huey's consumer replaces the worker; jobs run as before.
+        assert stored is not None and stored.lease_holder is not None
+        pid = int(stored.lease_holder.rsplit("/", 1)[1])
+        assert pid in processes_of(server)
+        os.kill(pid, signal.SIGKILL)  # as the kernel's OOM killer would
+        # Its lease is not yet out, but its holder is gone from this host: run again at once
+        # by the worker Huey's consumer puts in its place.
+        ended = wait(c, job["id"], ("succeeded", "failed", "cancelled"), deadline=120)
+        assert ended["status"] == "succeeded" and ended["attempts"] == 2, ended
+        assert ended["result"]["velocity_amplitude"] == clean_run(MEEHAN2020_STIFFNESS, 5)
         after = submit(c, SHORT)
         assert wait(c, after["id"], ("succeeded", "failed"))["status"] == "succeeded"
 

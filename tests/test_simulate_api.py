@@ -169,43 +169,35 @@ async def test_an_expired_job_is_gone_at_once(client: httpx.AsyncClient, setting
     assert (await client.get(f"/simulate/{job.id}")).status_code == 404
 
 
-def test_concurrent_submissions_never_overshoot_the_queue_cap(tmp_path: Any) -> None:
-    from concurrent.futures import ThreadPoolExecutor
-
-    from service.jobs.store import QueueFullError, SqliteJobStore
-
-    store = SqliteJobStore(tmp_path / "jobs.db")
-    limit, attempts = 25, 8 * 20
-
-    def submit(i: int) -> bool:
-        try:
-            store.create({"case": {}, "simulation": {}}, limit=limit)
-        except QueueFullError:
-            return False
-        return True
-
-    with ThreadPoolExecutor(8) as pool:
-        created = sum(pool.map(submit, range(attempts)))
-    assert created == limit == store.unfinished()
-
-
-async def test_a_job_whose_worker_died_ends_failed(client: httpx.AsyncClient) -> None:
+async def test_a_job_whose_worker_died_is_queued_again_until_its_attempts_run_out(
+    client: httpx.AsyncClient,
+) -> None:
+    import socket
     import subprocess
     import sys
+
+    from service.jobs.huey_app import pending_ids
 
     store = job_store()
     gone = subprocess.run(
         [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, check=True
     )
-    dead_pid = int(gone.stdout)
+    host = socket.gethostname()
     lost, alive = (store.create({"case": {}, "simulation": {}}) for _ in range(2))
-    assert store.claim(lost.id, dead_pid) is not None
-    assert store.claim(alive.id, os.getpid()) is not None
+    assert store.claim(lost.id, f"{host}/{int(gone.stdout)}", lease=600) is not None
+    assert store.claim(alive.id, f"{host}/{os.getpid()}", lease=600) is not None
+    # Its lease has time left, but its holder on this host is gone: queued again at once.
     shown = (await client.get(f"/simulate/{lost.id}")).json()
-    assert shown["status"] == "failed" and shown["finished_at"] is not None
-    assert (shown["error"]["code"], shown["error"]["status"]) == ("worker_lost", 500)
+    assert shown["status"] == "queued" and shown["attempts"] == 1
+    assert lost.id in pending_ids()
     # A job whose worker lives runs on, listed or not.
     await client.get("/simulate")
     still = store.get(alive.id)
     assert still is not None and still.status == "running"
-    store.stopped(alive.id)
+    # The last attempt's lease lapsing ends the job: failed, worker_lost.
+    for _ in range(2):
+        assert store.claim(lost.id, f"{host}/{int(gone.stdout)}", lease=600) is not None
+        shown = (await client.get(f"/simulate/{lost.id}")).json()
+    assert shown["status"] == "failed" and shown["attempts"] == 3
+    assert (shown["error"]["code"], shown["error"]["status"]) == ("worker_lost", 500)
+    store.stopped(alive.id, f"{host}/{os.getpid()}")

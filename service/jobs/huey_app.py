@@ -1,16 +1,17 @@
 """The job queue: Huey, built on first use, carrying job ids to the workers.
 
-The embedded default is SqliteHuey in ``SQUEAL_DATA_DIR`` (no server needed). The task only
-takes a job id and talks to the job store, so the same task runs unchanged on another Huey
-storage (``SQUEAL_QUEUE_URL=redis://…`` selects RedisHuey; several machines would also need
-a shared job store behind the same :class:`service.jobs.store.JobStore` interface).
-Nothing happens at import: the data directory and the queue's database appear when the
-queue is first asked for.
+``SQUEAL_QUEUE_URL`` names its storage: absent or ``sqlite:`` for SqliteHuey in
+``SQUEAL_DATA_DIR`` (the embedded default, no server), ``redis://host:port/db`` for RedisHuey.
+A task takes a job id and nothing else; everything about the job is in the store of record
+(:mod:`service.jobs.store`), so a queue that loses its messages loses no job
+(:func:`service.jobs.leases.requeue_strays`). Nothing happens at import: the data directory
+and the queue's database appear when the queue is first asked for.
 """
 
 from __future__ import annotations
 
-import time
+import os
+from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cache
 from typing import Any
@@ -30,7 +31,8 @@ class JobQueue:
 
 
 def _run_simulation(job_id: str) -> None:
-    """Run one job: claim it, integrate in chunks (progress, cancellation), store the end."""
+    """Run one job: claim it, integrate in chunks (progress, lease, cancellation), store the
+    end."""
     from service.jobs.runner import execute
 
     execute(job_store(), job_id)
@@ -42,19 +44,32 @@ def _warm_up() -> None:
     warm_up()
 
 
+def queue_storage(url: str | None) -> str:
+    """ "sqlite" or "redis" for a queue URL; ValueError for anything else."""
+    if not url or url == "sqlite:":
+        return "sqlite"
+    if url.startswith(("redis://", "rediss://", "unix://")):
+        return "redis"
+    raise ValueError(
+        f"SQUEAL_QUEUE_URL {url.split(':', 1)[0]}: is not a queue; give sqlite: or "
+        "redis://host:port/db"
+    )
+
+
 @cache
 def job_queue() -> JobQueue:
     """The configured queue, built once per process (forked workers inherit it)."""
     url = get_settings().queue_url
     huey: Huey
-    if url and url.startswith(("redis://", "rediss://", "unix://")):
+    if queue_storage(url) == "redis":
         from huey import RedisHuey
 
-        huey = RedisHuey("squeal", url=url)
+        # Results are the store's: Huey keeps none.
+        huey = RedisHuey("squeal", url=url, results=False)
     else:
         path = database_path()
         path.parent.mkdir(parents=True, exist_ok=True)
-        huey = SqliteHuey("squeal", filename=str(path))
+        huey = SqliteHuey("squeal", filename=str(path), results=False)
     # Workers compile or load the simulation kernel before their first job.
     huey.on_startup(name="warm_up")(_warm_up)
     return JobQueue(huey, huey.task(name="run_simulation")(_run_simulation))
@@ -65,13 +80,26 @@ def enqueue(job_id: str) -> None:
     job_queue().run_simulation(job_id)
 
 
-def recover() -> int:
-    """At start: expired jobs deleted, interrupted jobs back to queued, and the queue rebuilt
-    from the store."""
-    job_store().purge_finished(time.time() - get_settings().job_retention)
-    ids = job_store().requeue_interrupted()
-    queue = job_queue()
-    queue.huey.flush()
-    for job_id in ids:
-        queue.run_simulation(job_id)
-    return len(ids)
+def enqueue_many(job_ids: Iterable[str]) -> None:
+    """Hand stored jobs to the workers, in order."""
+    task = job_queue().run_simulation
+    for job_id in job_ids:
+        task(job_id)
+
+
+def queue_depth() -> int:
+    """Messages waiting in the queue."""
+    return int(job_queue().huey.pending_count())
+
+
+def pending_ids() -> set[str]:
+    """The job ids of the messages waiting in the queue."""
+    return {task.args[0] for task in job_queue().huey.pending() if task.args}
+
+
+def _forget_inherited_queue() -> None:
+    # A forked child opens its own connections (SQLite's must not cross a fork).
+    job_queue.cache_clear()
+
+
+os.register_at_fork(after_in_child=_forget_inherited_queue)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import logging
-import os
 import time
 from collections.abc import Callable
 from typing import Any
@@ -11,7 +10,9 @@ from typing import Any
 import numpy as np
 
 from domain.simulation import simulate
+from service.jobs.leases import holder
 from service.jobs.store import JobStore
+from service.logs import request_context
 from service.settings import get_settings
 from service.simulation_output import outcome
 from service.simulation_request import request_case
@@ -73,30 +74,60 @@ def _problem(status: int, title: str, detail: str, code: str) -> dict[str, Any]:
 
 
 def execute(store: JobStore, job_id: str) -> None:
-    """Claim a job, run it, store how it ended."""
-    job = store.claim(job_id, os.getpid())
+    """Claim a job under a lease, run it renewing the lease, store how it ended.
+
+    The lease is renewed (with the progress) between the integration's chunks, at most every
+    :data:`PROGRESS_INTERVAL` and at least three times a lease. A renewal that finds the
+    lease gone (it ran out and the job was queued again) stops the run unwritten, and a
+    renewal that finds a cancellation stops it as cancelled.
+    """
+    settings = get_settings()
+    me = holder()
+    lease = settings.lease_duration
+    job = store.claim(job_id, me, lease)
     if job is None:
         return  # cancelled while queued, finished, or claimed by another worker
-    last = [0.0]
+    with request_context(job.request_id):
+        _run(store, job_id, me, lease, job.request)
+
+
+def _run(store: JobStore, job_id: str, me: str, lease: float, request: dict[str, Any]) -> None:
+    interval = min(PROGRESS_INTERVAL, lease / 3)
+    state = {"next": time.monotonic() + interval, "progress": 0.0, "held": True}
 
     def progress(fraction: float) -> None:
-        now = time.monotonic()
-        if now - last[0] >= PROGRESS_INTERVAL:
-            last[0] = now
-            store.progress(job_id, fraction)
+        state["progress"] = fraction
 
+    def should_stop() -> bool:
+        now = time.monotonic()
+        if now < state["next"]:
+            return False
+        state["next"] = now + interval
+        renewal = store.renew(job_id, me, lease, float(state["progress"]))
+        state["held"] = renewal.held
+        return not renewal.held or renewal.cancel_requested
+
+    log.info("job %s started", job_id)
     try:
-        result = run_request(job.request, progress, lambda: store.cancel_requested(job_id))
+        result = run_request(request, progress, should_stop)
     except RunIncompleteError as exc:  # the case's own: a coded problem, no traceback in the log
         log.info("job %s failed: %s", job_id, exc.detail)
-        store.fail(job_id, _problem(422, "Simulation could not be completed", exc.detail, exc.code))
+        problem = _problem(422, "Simulation could not be completed", exc.detail, exc.code)
+        store.fail(job_id, problem, me)
         return
     except Exception as exc:  # the job fails; the worker lives on
         log.exception("job %s failed", job_id)
         detail = f"{type(exc).__name__}: {exc}"
-        store.fail(job_id, _problem(500, "Simulation failed", detail, "internal"))
+        store.fail(job_id, _problem(500, "Simulation failed", detail, "internal"), me)
         return
-    if result is None:
-        store.stopped(job_id)
-    else:
-        store.succeed(job_id, result)
+    if not state["held"]:
+        log.warning(
+            "job %s: its lease ran out and it was queued again; this run is dropped", job_id
+        )
+    elif result is None:
+        store.stopped(job_id, me)
+        log.info("job %s cancelled", job_id)
+    elif store.succeed(job_id, me, result):
+        log.info("job %s succeeded", job_id)
+    else:  # the lease ran out between the last renewal and the end
+        log.warning("job %s: its result was refused (the job was queued again)", job_id)

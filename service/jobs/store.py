@@ -1,17 +1,24 @@
-"""The job store: status, progress and results of simulation jobs.
+"""The job store: status, progress, leases and results of simulation jobs and campaigns.
 
-A small interface (pygeoapi's job manager in spirit) with one implementation on SQLite, in the
-same database file as Huey's SQLite queue. The store is the source of truth: the queue only
-carries job ids, and a restart rebuilds the queue from the store.
+A small interface (pygeoapi's job manager in spirit) with one implementation in SQL over
+either database of :mod:`service.jobs.databases`: SQLite in the data directory (the embedded
+default) or PostgreSQL (``SQUEAL_STORE_URL``). The store is the record: the queue only
+carries job ids, and whatever the queue loses is queued again from the store
+(:mod:`service.jobs.leases`).
+
+A running job holds a lease, named by its holder (``host/pid``) and renewed by it; a job's
+end is written only by the holder of its lease, so that a run whose lease was taken away
+(its job queued again) can never overwrite the run that replaced it.
 """
 
 from __future__ import annotations
 
-import sqlite3
+import dataclasses
+import hashlib
+import os
 import time
 import uuid
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from functools import cache
@@ -20,10 +27,12 @@ from typing import Any, Protocol
 
 import orjson
 
-from service.jobs.status import JobStatus
+from service.jobs.databases import Database, Session, open_database
+from service.jobs.migrations import migrate
+from service.jobs.status import FINISHED, JobStatus
 from service.settings import get_settings
 
-#: The SQLite file of the job table (and of Huey's embedded queue) in the data directory.
+#: The SQLite file of the job tables (and of Huey's embedded queue) in the data directory.
 DATABASE = "squeal.db"
 
 
@@ -41,7 +50,70 @@ class Job:
     cancel_requested: bool
     attempts: int
     owner: str | None = None
-    worker: int | None = None  #: process id of the worker running the job
+    lease_holder: str | None = None  #: ``host/pid`` of the process running the job
+    lease_expires: float | None = None  #: Unix time the lease ends unless renewed
+    max_attempts: int = 3
+    request_id: str | None = None  #: the X-Request-ID of the submission
+    campaign_id: str | None = None
+    #: As :meth:`JobStore.create` answers it: the job an Idempotency-Key made before (not
+    #: queued again).
+    replayed: bool = False
+
+
+@dataclass(frozen=True)
+class Campaign:
+    id: str
+    owner: str | None
+    created_at: float
+    total: int
+    simulation: dict[str, Any]
+    request_id: str | None
+    cancel_requested: bool
+
+
+@dataclass(frozen=True)
+class CampaignCase:
+    """One case of a campaign as its results list it."""
+
+    index: int
+    case_id: str | None
+    job_id: str
+    status: JobStatus
+    summary: dict[str, Any] | None  #: the result without its history
+    error: dict[str, Any] | None
+
+
+@dataclass(frozen=True)
+class Worker:
+    """A worker supervisor (``squeal worker``, or the workers of ``squeal serve``)."""
+
+    id: str
+    host: str
+    pid: int
+    concurrency: int  #: its worker processes
+    heartbeat_at: float
+    ready_at: float | None  #: when the first of its processes had its kernel loaded
+
+
+@dataclass(frozen=True)
+class Renewal:
+    """What a lease renewal found."""
+
+    held: bool  #: the lease is still this holder's (else the run must stop, unwritten)
+    cancel_requested: bool
+
+
+@dataclass(frozen=True)
+class Idempotency:
+    """A submission's Idempotency-Key and the fingerprint of what it asked for."""
+
+    key: str
+    fingerprint: str
+
+    @classmethod
+    def of(cls, key: str, kind: str, request: Any) -> Idempotency:
+        digest = hashlib.sha256(kind.encode() + orjson.dumps(request, option=orjson.OPT_SORT_KEYS))
+        return cls(key, digest.hexdigest())
 
 
 class QueueFullError(Exception):
@@ -53,10 +125,23 @@ class QueueFullError(Exception):
         self.limit = limit
 
 
+class IdempotencyConflictError(Exception):
+    """The Idempotency-Key was used before for a different submission."""
+
+    def __init__(self, key: str, kind: str) -> None:
+        super().__init__(f"Idempotency-Key {key!r} was used for a different {kind}")
+        self.key = key
+        self.kind = kind
+
+
 def _dumps(value: Any) -> str:
     """JSON text of a stored value (orjson: a 4,000-point history in a fraction of a
     millisecond, where the standard library takes several)."""
     return orjson.dumps(value).decode()
+
+
+def _loads(text: str | None) -> Any:
+    return orjson.loads(text) if text else None
 
 
 def _result(text: str | None) -> dict[str, Any] | None:
@@ -75,7 +160,7 @@ def iso(timestamp: float | None) -> str | None:
 
 
 class JobStore(Protocol):
-    """What the service and the tasks need of a job store."""
+    """What the service, the workers and the reapers need of a job store."""
 
     def create(
         self,
@@ -84,111 +169,117 @@ class JobStore(Protocol):
         *,
         limit: int | None = None,
         owner_limit: int | None = None,
+        idempotency: Idempotency | None = None,
+        request_id: str | None = None,
     ) -> Job:
         """A queued job; ``owner`` is the caller's identity where API keys are in force.
 
         Raises :class:`QueueFullError`, creating nothing, where the queued and running jobs
         already number ``limit``, or ``owner_limit`` of the owner's (counted and inserted in
-        one transaction, so concurrent submissions never overshoot)."""
+        one transaction, so concurrent submissions never overshoot). With ``idempotency``, a
+        key used before for the same request answers the job it made then, and one used for
+        another request raises :class:`IdempotencyConflictError`."""
 
     def get(self, job_id: str) -> Job | None: ...
 
     def list_jobs(self, limit: int, offset: int, owner: str | None = None) -> tuple[list[Job], int]:
         """The newest jobs and how many there are (of ``owner`` only, where given)."""
 
-    def claim(self, job_id: str, worker: int | None = None) -> Job | None:
-        """queued -> running, atomically, by process ``worker``; None if the job is not
-        queued any more."""
+    def claim(self, job_id: str, holder: str, lease: float) -> Job | None:
+        """queued -> running, atomically, under a lease of ``lease`` seconds held by
+        ``holder``; None if the job is not queued any more."""
 
-    def progress(self, job_id: str, fraction: float) -> None: ...
+    def renew(self, job_id: str, holder: str, lease: float, progress: float) -> Renewal:
+        """Extend ``holder``'s lease by ``lease`` seconds from now and record the progress."""
 
-    def succeed(self, job_id: str, result: dict[str, Any]) -> None:
-        """The job ends succeeded with its result."""
+    def succeed(self, job_id: str, holder: str, result: dict[str, Any]) -> bool:
+        """The job ends succeeded with its result, if ``holder`` still holds its lease;
+        whether it was written (a second write is refused)."""
 
-    def fail(self, job_id: str, error: dict[str, Any]) -> None:
-        """The job ends failed with a problem document."""
+    def fail(self, job_id: str, error: dict[str, Any], holder: str | None = None) -> bool:
+        """The job ends failed with a problem document (only by the lease's holder, where
+        one is named)."""
 
-    def stopped(self, job_id: str) -> None:
+    def stopped(self, job_id: str, holder: str) -> bool:
         """A running job stopped on request: it ends cancelled."""
 
     def cancel(self, job_id: str) -> Job | None:
         """A queued job ends cancelled now; a running one is asked to stop."""
 
-    def cancel_requested(self, job_id: str) -> bool: ...
-
     def unfinished(self) -> int:
         """How many jobs are queued or running."""
 
+    def counts(self) -> dict[JobStatus, int]:
+        """How many jobs are in each state."""
+
+    def run_times(self, bounds: Sequence[float]) -> tuple[list[int], float, int]:
+        """Of the succeeded jobs: how many ran at most each bound [s] (cumulative), the sum
+        of their run times [s] and their number."""
+
     def purge_finished(self, before: float) -> int:
-        """Delete the jobs that finished before ``before`` (a Unix time); how many."""
+        """Delete the jobs and campaigns that finished before ``before`` (a Unix time)."""
 
-    def requeue_interrupted(self) -> list[str]:
-        """Running jobs (their process died) go back to queued; returns all queued ids."""
+    def expire_leases(self, now: float, lost: Callable[[str], bool]) -> list[str]:
+        """Running jobs whose lease ended before ``now``, or whose holder is ``lost``, go
+        back to queued while they have attempts left (else end failed, code
+        ``worker_lost``); the ids queued again."""
 
-    def fail_lost(self, alive: Callable[[int], bool], error: dict[str, Any]) -> list[str]:
-        """Running jobs whose worker process is not ``alive`` end failed with ``error``;
-        their ids."""
+    def stray(self, before: float) -> list[str]:
+        """Queued jobs last handed to the queue before ``before``, oldest first."""
+
+    def mark_enqueued(self, job_ids: Sequence[str], when: float) -> None: ...
+
+    def register_worker(self, worker_id: str, host: str, pid: int, concurrency: int) -> None: ...
+
+    def heartbeat(self, worker_id: str) -> None: ...
+
+    def worker_ready(self, worker_id: str) -> None: ...
+
+    def remove_worker(self, worker_id: str) -> None: ...
+
+    def workers(self) -> list[Worker]:
+        """The registered worker supervisors (rows an hour past their last beat deleted)."""
+
+    def create_campaign(
+        self,
+        requests: Sequence[dict[str, Any]],
+        simulation: dict[str, Any],
+        owner: str | None = None,
+        *,
+        limit: int | None = None,
+        owner_limit: int | None = None,
+        idempotency: Idempotency | None = None,
+        request_id: str | None = None,
+    ) -> tuple[Campaign, list[str]]:
+        """A campaign and one queued job per request, in one transaction; the campaign and
+        its job ids (none for a replayed Idempotency-Key: they were queued then)."""
+
+    def get_campaign(self, campaign_id: str) -> Campaign | None: ...
+
+    def campaign_counts(self, campaign_id: str) -> tuple[dict[JobStatus, int], float, float | None]:
+        """The campaign's jobs by state, their mean progress and when the last one ended."""
+
+    def campaign_cases(self, campaign_id: str) -> list[CampaignCase]: ...
+
+    def cancel_campaign(self, campaign_id: str) -> None:
+        """Its queued jobs end cancelled; its running ones are asked to stop."""
 
 
-_SCHEMA = """
-create table if not exists jobs (
-    id text primary key,
-    status text not null,
-    progress real not null default 0,
-    created_at real not null,
-    started_at real,
-    finished_at real,
-    request text not null,
-    result text,
-    error text,
-    cancel_requested integer not null default 0,
-    attempts integer not null default 0,
-    owner text,
-    worker integer
-);
-create index if not exists jobs_created on jobs (created_at desc);
-create index if not exists jobs_status on jobs (status);
-create index if not exists jobs_finished on jobs (finished_at);
-"""
+class SqlJobStore:
+    """:class:`JobStore` on a :class:`service.jobs.databases.Database`, its schema migrated
+    when opened."""
 
+    def __init__(self, database: Database, max_attempts: int = 3) -> None:
+        self.database = database
+        self.max_attempts = max_attempts
+        migrate(database)
 
-class SqliteJobStore:
-    """:class:`JobStore` on SQLite (WAL mode, one connection per call: safe across the API's
-    threads and the worker processes)."""
+    # ----------------------------------------------------------------- jobs
 
-    def __init__(self, path: Path) -> None:
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        with self._db() as db:
-            db.executescript(_SCHEMA)
-            # Stores written before jobs had owners gain the column (their jobs have none).
-            names = {r["name"] for r in db.execute("pragma table_info(jobs)")}
-            for column, kind in (("owner", "text"), ("worker", "integer")):
-                if column not in names:
-                    db.execute(f"alter table jobs add column {column} {kind}")
-
-    def _connect(self) -> sqlite3.Connection:
-        db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
-        db.execute("pragma journal_mode=wal")
-        db.execute("pragma synchronous=normal")
-        db.row_factory = sqlite3.Row
-        return db
-
-    @contextmanager
-    def _db(self) -> Iterator[sqlite3.Connection]:
-        """A connection for one operation, closed after it (autocommit mode)."""
-        db = self._connect()
-        try:
-            yield db
-        finally:
-            db.close()
-
-    def _run(self, sql: str, args: tuple[Any, ...] = ()) -> sqlite3.Cursor:
-        with self._db() as db:
-            return db.execute(sql, args)
+    _UNFINISHED = "select count(*) as n from jobs where status in ('queued', 'running')"
 
     @staticmethod
-    def _job(row: sqlite3.Row) -> Job:
+    def _job(row: Any) -> Job:
         return Job(
             id=row["id"],
             status=JobStatus(row["status"]),
@@ -198,12 +289,62 @@ class SqliteJobStore:
             finished_at=row["finished_at"],
             request=orjson.loads(row["request"]),
             result=_result(row["result"]),
-            error=orjson.loads(row["error"]) if row["error"] else None,
+            error=_loads(row["error"]),
             cancel_requested=bool(row["cancel_requested"]),
             attempts=row["attempts"],
             owner=row["owner"],
-            worker=row["worker"],
+            lease_holder=row["lease_holder"],
+            lease_expires=row["lease_expires"],
+            max_attempts=row["max_attempts"],
+            request_id=row["request_id"],
+            campaign_id=row["campaign_id"],
         )
+
+    def _admit(
+        self,
+        session: Session,
+        jobs: int,
+        owner: str | None,
+        limit: int | None,
+        owner_limit: int | None,
+    ) -> None:
+        """Raise QueueFullError unless ``jobs`` more fit under the limits."""
+        if limit is None and (owner is None or owner_limit is None):
+            return
+        self.database.exclusive(session)
+        if limit is not None and session.execute(self._UNFINISHED).fetchone()["n"] + jobs > limit:
+            raise QueueFullError("service", limit)
+        if owner is not None and owner_limit is not None:
+            mine = session.execute(f"{self._UNFINISHED} and owner = ?", (owner,)).fetchone()["n"]
+            if mine + jobs > owner_limit:
+                raise QueueFullError("caller", owner_limit)
+
+    @staticmethod
+    def _claim_key(
+        session: Session, owner: str | None, idempotency: Idempotency, kind: str, target: str
+    ) -> str | None:
+        """Record the key for ``target``; the earlier target where the key was used before
+        for the same request (IdempotencyConflictError for another)."""
+        inserted = session.execute(
+            "insert into idempotency_keys (owner, key, fingerprint, kind, target, created_at) "
+            "values (?, ?, ?, ?, ?, ?) on conflict do nothing",
+            (owner or "", idempotency.key, idempotency.fingerprint, kind, target, time.time()),
+        )
+        if inserted.rowcount == 1:
+            return None
+        row = session.execute(
+            "select fingerprint, kind, target from idempotency_keys where owner = ? and key = ?",
+            (owner or "", idempotency.key),
+        ).fetchone()
+        if row["fingerprint"] != idempotency.fingerprint or row["kind"] != kind:
+            raise IdempotencyConflictError(idempotency.key, kind)
+        return str(row["target"])
+
+    _INSERT_JOB = (
+        "insert into jobs (id, status, created_at, enqueued_at, request, owner, max_attempts, "
+        "request_id, campaign_id, case_index, case_id) "
+        "values (?, 'queued', ?, ?, ?, ?, ?, ?, ?, ?, ?)"
+    )
 
     def create(
         self,
@@ -212,155 +353,399 @@ class SqliteJobStore:
         *,
         limit: int | None = None,
         owner_limit: int | None = None,
+        idempotency: Idempotency | None = None,
+        request_id: str | None = None,
     ) -> Job:
         job_id = uuid.uuid4().hex
-        unfinished = "select count(*) from jobs where status in ('queued', 'running')"
-        with self._db() as db:
-            db.execute("begin immediate")  # the write lock first: no count goes stale
-            try:
-                if limit is not None and db.execute(unfinished).fetchone()[0] >= limit:
-                    raise QueueFullError("service", limit)
-                if (
-                    owner is not None
-                    and owner_limit is not None
-                    and db.execute(f"{unfinished} and owner = ?", (owner,)).fetchone()[0]
-                    >= owner_limit
-                ):
-                    raise QueueFullError("caller", owner_limit)
-                db.execute(
-                    "insert into jobs (id, status, created_at, request, owner) "
-                    "values (?, 'queued', ?, ?, ?)",
-                    (job_id, time.time(), _dumps(request), owner),
+        now = time.time()
+        with self.database.session(transaction=True) as session:
+            earlier = (
+                self._claim_key(session, owner, idempotency, "simulation", job_id)
+                if idempotency is not None
+                else None
+            )
+            if earlier is None:
+                self._admit(session, 1, owner, limit, owner_limit)
+                session.execute(
+                    self._INSERT_JOB,
+                    (
+                        job_id,
+                        now,
+                        now,
+                        _dumps(request),
+                        owner,
+                        self.max_attempts,
+                        request_id,
+                        None,
+                        None,
+                        request.get("case_id"),
+                    ),
                 )
-            except BaseException:
-                db.execute("rollback")
-                raise
-            db.execute("commit")
-        job = self.get(job_id)
-        assert job is not None
-        return job
+        job = self.get(earlier or job_id)
+        assert job is not None  # an idempotency key lives as long as its job
+        return dataclasses.replace(job, replayed=True) if earlier else job
 
     def get(self, job_id: str) -> Job | None:
-        with self._db() as db:
-            row = db.execute("select * from jobs where id = ?", (job_id,)).fetchone()
+        with self.database.session() as session:
+            row = session.execute("select * from jobs where id = ?", (job_id,)).fetchone()
         return self._job(row) if row else None
 
     def list_jobs(self, limit: int, offset: int, owner: str | None = None) -> tuple[list[Job], int]:
         mine = "where owner = ?" if owner is not None else ""
         args: tuple[Any, ...] = (owner,) if owner is not None else ()
-        with self._db() as db:
-            rows = db.execute(
+        with self.database.session() as session:
+            rows = session.execute(
                 f"select * from jobs {mine} order by created_at desc, id limit ? offset ?",
                 (*args, limit, offset),
             ).fetchall()
-            total = db.execute(f"select count(*) from jobs {mine}", args).fetchone()[0]
-        return [self._job(r) for r in rows], int(total)
+            total = session.execute(f"select count(*) as n from jobs {mine}", args).fetchone()
+        return [self._job(r) for r in rows], int(total["n"])
 
-    def claim(self, job_id: str, worker: int | None = None) -> Job | None:
-        cur = self._run(
-            "update jobs set status = 'running', started_at = ?, progress = 0, worker = ?, "
-            "attempts = attempts + 1 where id = ? and status = 'queued' and cancel_requested = 0",
-            (time.time(), worker, job_id),
+    def _write(self, sql: str, args: Sequence[Any]) -> int:
+        with self.database.session() as session:
+            return int(session.execute(sql, args).rowcount)
+
+    def claim(self, job_id: str, holder: str, lease: float) -> Job | None:
+        now = time.time()
+        claimed = self._write(
+            "update jobs set status = 'running', started_at = ?, progress = 0, "
+            "lease_holder = ?, lease_expires = ?, attempts = attempts + 1 "
+            "where id = ? and status = 'queued' and cancel_requested = 0",
+            (now, holder, now + lease, job_id),
         )
-        return self.get(job_id) if cur.rowcount == 1 else None
+        return self.get(job_id) if claimed == 1 else None
 
-    def progress(self, job_id: str, fraction: float) -> None:
-        self._run(
-            "update jobs set progress = ? where id = ? and status = 'running'",
-            (min(max(fraction, 0.0), 1.0), job_id),
+    def renew(self, job_id: str, holder: str, lease: float, progress: float) -> Renewal:
+        with self.database.session() as session:
+            row = session.execute(
+                "update jobs set lease_expires = ?, progress = ? "
+                "where id = ? and status = 'running' and lease_holder = ? "
+                "returning cancel_requested",
+                (time.time() + lease, min(max(progress, 0.0), 1.0), job_id, holder),
+            ).fetchone()
+        if row is None:
+            return Renewal(held=False, cancel_requested=False)
+        return Renewal(held=True, cancel_requested=bool(row["cancel_requested"]))
+
+    _HELD = "where id = ? and status = 'running' and lease_holder = ?"
+
+    def succeed(self, job_id: str, holder: str, result: dict[str, Any]) -> bool:
+        summary = {k: v for k, v in result.items() if k != "history"}
+        return (
+            self._write(
+                f"update jobs set status = 'succeeded', finished_at = ?, result = ?, summary = ?, "
+                f"progress = 1, lease_expires = null {self._HELD}",
+                (time.time(), _dumps(result), _dumps(summary), job_id, holder),
+            )
+            == 1
         )
 
-    def succeed(self, job_id: str, result: dict[str, Any]) -> None:
-        self._run(
-            "update jobs set status = ?, finished_at = ?, result = ?, progress = 1 where id = ?",
-            (JobStatus.SUCCEEDED, time.time(), _dumps(result), job_id),
+    def fail(self, job_id: str, error: dict[str, Any], holder: str | None = None) -> bool:
+        where = self._HELD if holder is not None else "where id = ? and status <> 'succeeded'"
+        args = (job_id, holder) if holder is not None else (job_id,)
+        return (
+            self._write(
+                f"update jobs set status = 'failed', finished_at = ?, error = ?, "
+                f"lease_expires = null {where}",
+                (time.time(), _dumps(error), *args),
+            )
+            == 1
         )
 
-    def fail(self, job_id: str, error: dict[str, Any]) -> None:
-        self._run(
-            "update jobs set status = ?, finished_at = ?, error = ? where id = ?",
-            (JobStatus.FAILED, time.time(), _dumps(error), job_id),
-        )
-
-    def stopped(self, job_id: str) -> None:
-        self._run(
-            "update jobs set status = ?, finished_at = ? where id = ?",
-            (JobStatus.CANCELLED, time.time(), job_id),
+    def stopped(self, job_id: str, holder: str) -> bool:
+        return (
+            self._write(
+                f"update jobs set status = 'cancelled', finished_at = ?, lease_expires = null "
+                f"{self._HELD}",
+                (time.time(), job_id, holder),
+            )
+            == 1
         )
 
     def cancel(self, job_id: str) -> Job | None:
-        now = time.time()
-        with self._db() as db:
-            db.execute("begin immediate")
-            db.execute(
+        with self.database.session(transaction=True) as session:
+            session.execute(
                 "update jobs set status = 'cancelled', finished_at = ?, "
                 "cancel_requested = 1 where id = ? and status = 'queued'",
-                (now, job_id),
+                (time.time(), job_id),
             )
-            db.execute(
+            session.execute(
                 "update jobs set cancel_requested = 1 where id = ? and status = 'running'",
                 (job_id,),
             )
-            db.execute("commit")
         return self.get(job_id)
 
-    def cancel_requested(self, job_id: str) -> bool:
-        with self._db() as db:
-            row = db.execute("select cancel_requested from jobs where id = ?", (job_id,)).fetchone()
-        return bool(row and row[0])
-
     def unfinished(self) -> int:
-        with self._db() as db:
-            row = db.execute(
-                "select count(*) from jobs where status in ('queued', 'running')"
+        with self.database.session() as session:
+            return int(session.execute(self._UNFINISHED).fetchone()["n"])
+
+    def counts(self) -> dict[JobStatus, int]:
+        with self.database.session() as session:
+            rows = session.execute(
+                "select status, count(*) as n from jobs group by status"
+            ).fetchall()
+        found = {JobStatus(r["status"]): int(r["n"]) for r in rows}
+        return {status: found.get(status, 0) for status in JobStatus}
+
+    def run_times(self, bounds: Sequence[float]) -> tuple[list[int], float, int]:
+        run = "finished_at - started_at"
+        columns = ", ".join(
+            f"sum(case when {run} <= ? then 1 else 0 end) as b{i}" for i in range(len(bounds))
+        )
+        with self.database.session() as session:
+            row = session.execute(
+                f"select {columns + ', ' if columns else ''}count(*) as n, "
+                f"coalesce(sum({run}), 0) as total from jobs "
+                "where status = 'succeeded' and started_at is not null",
+                tuple(bounds),
             ).fetchone()
-        return int(row[0])
+        return (
+            [int(row[f"b{i}"] or 0) for i in range(len(bounds))],
+            float(row["total"]),
+            int(row["n"]),
+        )
 
     def purge_finished(self, before: float) -> int:
-        cur = self._run(
-            "delete from jobs where finished_at is not null and finished_at < ?", (before,)
-        )
-        return int(cur.rowcount)
-
-    def requeue_interrupted(self) -> list[str]:
-        with self._db() as db:
-            db.execute("begin immediate")
-            # A running job whose cancellation was asked for ends cancelled, not re-run.
-            db.execute(
-                "update jobs set status = 'cancelled', finished_at = ? where "
-                "status = 'running' and cancel_requested = 1",
-                (time.time(),),
+        with self.database.session(transaction=True) as session:
+            gone = session.execute(
+                "delete from jobs where finished_at is not null and finished_at < ?", (before,)
+            ).rowcount
+            # Keys and campaigns go with the last of their jobs.
+            session.execute(
+                "delete from idempotency_keys where created_at < ? and target not in "
+                "(select id from jobs union all select id from campaigns)",
+                (before,),
             )
-            db.execute(
-                "update jobs set status = 'queued', started_at = null, progress = 0, worker = null "
-                "where status = 'running'"
+            session.execute(
+                "delete from campaigns where created_at < ? and not exists "
+                "(select 1 from jobs where jobs.campaign_id = campaigns.id)",
+                (before,),
             )
-            ids = [
-                r[0]
-                for r in db.execute(
-                    "select id from jobs where status = 'queued' order by created_at, id"
-                )
-            ]
-            db.execute("commit")
-        return ids
+        return int(gone)
 
-    def fail_lost(self, alive: Callable[[int], bool], error: dict[str, Any]) -> list[str]:
-        with self._db() as db:
-            running = db.execute(
-                "select id, worker from jobs where status = 'running' and worker is not null"
+    def expire_leases(self, now: float, lost: Callable[[str], bool]) -> list[str]:
+        with self.database.session() as session:
+            running = session.execute(
+                "select id, lease_holder, lease_expires, attempts, max_attempts, "
+                "cancel_requested from jobs where status = 'running'"
             ).fetchall()
-        lost = [(r["id"], r["worker"]) for r in running if not alive(r["worker"])]
-        failed = []
-        for job_id, worker in lost:
-            # Only if still running under that worker: a job that ended meanwhile keeps its end.
-            cur = self._run(
-                "update jobs set status = ?, finished_at = ?, error = ? "
-                "where id = ? and status = 'running' and worker = ?",
-                (JobStatus.FAILED, time.time(), _dumps(error), job_id, worker),
+        requeued = []
+        for row in running:
+            holder = row["lease_holder"]
+            if (row["lease_expires"] or 0.0) >= now and not (holder and lost(holder)):
+                continue
+            # Each only if the same lease still holds it: a job renewed or ended since keeps
+            # what its worker wrote.
+            args: tuple[Any, ...]
+            if row["cancel_requested"]:
+                end, args = "status = 'cancelled', finished_at = ?", (time.time(),)
+            elif row["attempts"] < row["max_attempts"]:
+                end, args = (
+                    "status = 'queued', started_at = null, progress = 0, enqueued_at = ?",
+                    (time.time(),),
+                )
+            else:
+                end, args = (
+                    "status = 'failed', finished_at = ?, error = ?",
+                    (time.time(), _dumps(worker_lost(row["attempts"]))),
+                )
+            changed = self._write(
+                f"update jobs set {end}, lease_holder = null, lease_expires = null "
+                "where id = ? and status = 'running' and lease_holder is not distinct from ? "
+                "and lease_expires is not distinct from ?",
+                (*args, row["id"], holder, row["lease_expires"]),
             )
-            if cur.rowcount == 1:
-                failed.append(job_id)
-        return failed
+            if changed == 1 and end.startswith("status = 'queued'"):
+                requeued.append(row["id"])
+        return requeued
+
+    def stray(self, before: float) -> list[str]:
+        with self.database.session() as session:
+            rows = session.execute(
+                "select id from jobs where status = 'queued' and cancel_requested = 0 "
+                "and enqueued_at < ? order by created_at, id",
+                (before,),
+            ).fetchall()
+        return [r["id"] for r in rows]
+
+    def mark_enqueued(self, job_ids: Sequence[str], when: float) -> None:
+        if not job_ids:
+            return
+        with self.database.session(transaction=True) as session:
+            session.executemany(
+                "update jobs set enqueued_at = ? where id = ?", [(when, i) for i in job_ids]
+            )
+
+    # -------------------------------------------------------------- workers
+
+    def register_worker(self, worker_id: str, host: str, pid: int, concurrency: int) -> None:
+        now = time.time()
+        self._write(
+            "insert into workers (id, host, pid, concurrency, started_at, heartbeat_at) "
+            "values (?, ?, ?, ?, ?, ?)",
+            (worker_id, host, pid, concurrency, now, now),
+        )
+
+    def heartbeat(self, worker_id: str) -> None:
+        self._write("update workers set heartbeat_at = ? where id = ?", (time.time(), worker_id))
+
+    def worker_ready(self, worker_id: str) -> None:
+        self._write(
+            "update workers set ready_at = coalesce(ready_at, ?) where id = ?",
+            (time.time(), worker_id),
+        )
+
+    def remove_worker(self, worker_id: str) -> None:
+        self._write("delete from workers where id = ?", (worker_id,))
+
+    def workers(self) -> list[Worker]:
+        with self.database.session() as session:
+            # Rows of supervisors long gone (killed without a word) are cleared here.
+            session.execute("delete from workers where heartbeat_at < ?", (time.time() - 3600,))
+            rows = session.execute("select * from workers order by started_at").fetchall()
+        return [
+            Worker(
+                id=r["id"],
+                host=r["host"],
+                pid=r["pid"],
+                concurrency=r["concurrency"],
+                heartbeat_at=r["heartbeat_at"],
+                ready_at=r["ready_at"],
+            )
+            for r in rows
+        ]
+
+    # ------------------------------------------------------------ campaigns
+
+    def create_campaign(
+        self,
+        requests: Sequence[dict[str, Any]],
+        simulation: dict[str, Any],
+        owner: str | None = None,
+        *,
+        limit: int | None = None,
+        owner_limit: int | None = None,
+        idempotency: Idempotency | None = None,
+        request_id: str | None = None,
+    ) -> tuple[Campaign, list[str]]:
+        campaign_id = uuid.uuid4().hex
+        now = time.time()
+        ids = [uuid.uuid4().hex for _ in requests]
+        with self.database.session(transaction=True) as session:
+            earlier = (
+                self._claim_key(session, owner, idempotency, "campaign", campaign_id)
+                if idempotency is not None
+                else None
+            )
+            if earlier is None:
+                self._admit(session, len(requests), owner, limit, owner_limit)
+                session.execute(
+                    "insert into campaigns (id, owner, created_at, total, simulation, "
+                    "request_id) values (?, ?, ?, ?, ?, ?)",
+                    (campaign_id, owner, now, len(requests), _dumps(simulation), request_id),
+                )
+                session.executemany(
+                    self._INSERT_JOB,
+                    [
+                        (
+                            job_id,
+                            now,
+                            now,
+                            _dumps(request),
+                            owner,
+                            self.max_attempts,
+                            request_id,
+                            campaign_id,
+                            index,
+                            request.get("case_id"),
+                        )
+                        for index, (job_id, request) in enumerate(zip(ids, requests, strict=True))
+                    ],
+                )
+        campaign = self.get_campaign(earlier or campaign_id)
+        assert campaign is not None
+        return campaign, [] if earlier else ids
+
+    def get_campaign(self, campaign_id: str) -> Campaign | None:
+        with self.database.session() as session:
+            row = session.execute("select * from campaigns where id = ?", (campaign_id,)).fetchone()
+        if row is None:
+            return None
+        return Campaign(
+            id=row["id"],
+            owner=row["owner"],
+            created_at=row["created_at"],
+            total=row["total"],
+            simulation=orjson.loads(row["simulation"]),
+            request_id=row["request_id"],
+            cancel_requested=bool(row["cancel_requested"]),
+        )
+
+    def campaign_counts(self, campaign_id: str) -> tuple[dict[JobStatus, int], float, float | None]:
+        with self.database.session() as session:
+            rows = session.execute(
+                "select status, count(*) as n, sum(progress) as progress, "
+                "max(finished_at) as finished from jobs where campaign_id = ? group by status",
+                (campaign_id,),
+            ).fetchall()
+        counts = {status: 0 for status in JobStatus}
+        progress, finished, total = 0.0, None, 0
+        for r in rows:
+            status = JobStatus(r["status"])
+            counts[status] = int(r["n"])
+            total += int(r["n"])
+            # A finished job is done with, whatever its progress when it ended.
+            progress += float(r["n"]) if status in FINISHED else float(r["progress"] or 0.0)
+            if r["finished"] is not None:
+                finished = max(finished or 0.0, float(r["finished"]))
+        return counts, progress / total if total else 1.0, finished
+
+    def campaign_cases(self, campaign_id: str) -> list[CampaignCase]:
+        with self.database.session() as session:
+            rows = session.execute(
+                "select id, case_index, case_id, status, summary, error from jobs "
+                "where campaign_id = ? order by case_index",
+                (campaign_id,),
+            ).fetchall()
+        return [
+            CampaignCase(
+                index=r["case_index"],
+                case_id=r["case_id"],
+                job_id=r["id"],
+                status=JobStatus(r["status"]),
+                summary=_loads(r["summary"]),
+                error=_loads(r["error"]),
+            )
+            for r in rows
+        ]
+
+    def cancel_campaign(self, campaign_id: str) -> None:
+        with self.database.session(transaction=True) as session:
+            session.execute(
+                "update campaigns set cancel_requested = 1 where id = ?", (campaign_id,)
+            )
+            session.execute(
+                "update jobs set status = 'cancelled', finished_at = ?, cancel_requested = 1 "
+                "where campaign_id = ? and status = 'queued'",
+                (time.time(), campaign_id),
+            )
+            session.execute(
+                "update jobs set cancel_requested = 1 where campaign_id = ? and status = 'running'",
+                (campaign_id,),
+            )
+
+
+def worker_lost(attempts: int) -> dict[str, Any]:
+    """The problem a job ends with when the lease of its last attempt expired."""
+    return {
+        "type": "about:blank",
+        "title": "Simulation failed",
+        "status": 500,
+        "detail": f"the worker running the job stopped renewing its lease (it died, was killed "
+        f"or was cut off from the store) on each of its {attempts} attempt(s) "
+        "(SQUEAL_MAX_ATTEMPTS)",
+        "code": "worker_lost",
+    }
 
 
 def database_path() -> Path:
@@ -368,7 +753,23 @@ def database_path() -> Path:
     return Path(get_settings().data_dir) / DATABASE
 
 
+#: Stores a forked child inherited: kept, never used or closed (a pool's connections are its
+#: parent's, and closing them from the child would end the parent's sessions).
+_INHERITED: list[JobStore] = []
+
+
+def _forget_inherited_store() -> None:
+    if job_store.cache_info().currsize:
+        _INHERITED.append(job_store())
+    job_store.cache_clear()
+
+
 @cache
 def job_store() -> JobStore:
-    """The process's job store (the store of record), opened on first use."""
-    return SqliteJobStore(database_path())
+    """The process's job store (the store of record), opened and migrated on first use."""
+    settings = get_settings()
+    database = open_database(settings.store_url, database_path(), settings.store_pool_size)
+    return SqlJobStore(database, settings.max_attempts)
+
+
+os.register_at_fork(after_in_child=_forget_inherited_store)

@@ -1,14 +1,19 @@
-"""What a simulation worker process needs: dying with its parent, the kernel loaded before
-the first job, and Huey's consumer whose every child does both."""
+"""What the simulation workers need: each process dying with its parent and loading the
+kernel before its first job, Huey's consumer whose every child does both, and the
+supervisor thread of the consumer's process that beats in the store and reaps lapsed leases
+and lost queue entries (:mod:`service.jobs.leases`)."""
 
 from __future__ import annotations
 
 import ctypes
 import ctypes.util
 import logging
+import os
 import signal
 import sys
+import threading
 import time
+import uuid
 from collections.abc import Callable
 from typing import Any
 
@@ -16,7 +21,9 @@ import numpy as np
 from huey import Huey
 from huey.consumer import Consumer
 
-from service.jobs.readiness import mark_ready
+from service.jobs import leases
+from service.jobs.store import job_store
+from service.settings import get_settings
 
 log = logging.getLogger("squeal.jobs")
 
@@ -82,7 +89,8 @@ def warm_up() -> None:
 
     took = load_kernels()
     run_request(prepare(b'{"preset": "meehan2020", "simulation": {"duration": 0.001}}'))
-    mark_ready()
+    if SUPERVISOR.id is not None:
+        job_store().worker_ready(SUPERVISOR.id)
     log.info("simulation kernel ready in %.2f s", took)
 
 
@@ -104,10 +112,56 @@ class _Consumer(Consumer):
         return environment
 
 
-def run_consumer(huey: Huey, workers: int) -> None:
-    """The Huey consumer with process workers (the body of a child process of `serve`)."""
-    die_with_parent()
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+class Supervisor:
+    """The consumer's process in the store: its row in ``workers``, beaten every third of a
+    lease by a thread that also reaps (:func:`service.jobs.leases.reap`)."""
+
+    def __init__(self) -> None:
+        self.id: str | None = None  #: set before the workers fork: they mark it ready
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def start(self, concurrency: int) -> None:
+        host = leases.node()
+        self.id = f"{host}/{os.getpid()}/{uuid.uuid4().hex[:8]}"
+        job_store().register_worker(self.id, host, os.getpid(), concurrency)
+        self._thread = threading.Thread(target=self._beat, name="squeal-supervisor", daemon=True)
+        self._thread.start()
+
+    def _beat(self) -> None:
+        interval = get_settings().lease_duration / 3
+        while not self._stop.wait(interval):
+            assert self.id is not None
+            try:
+                store = job_store()
+                store.heartbeat(self.id)
+                leases.reap(store)
+            except Exception:  # the store away for a while: beat again next time
+                log.exception("worker supervisor: the store did not answer")
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self.id is not None:
+            try:
+                job_store().remove_worker(self.id)
+            except Exception:
+                log.exception("worker supervisor: could not remove its row")
+
+
+#: This process's supervisor (the consumer's process only has one started).
+SUPERVISOR = Supervisor()
+
+
+def run_consumer(huey: Huey, workers: int, tied_to_parent: bool = True) -> None:
+    """The Huey consumer with ``workers`` process workers and its supervisor: the workers'
+    child process of ``squeal serve`` (``tied_to_parent``: it dies with the API) or the
+    body of ``squeal worker``."""
+    from service import logs
+
+    if tied_to_parent:
+        die_with_parent()
+    logs.configure(get_settings().log_format)
+    SUPERVISOR.start(workers)
     consumer = _Consumer(
         huey,
         workers=workers,
@@ -119,4 +173,7 @@ def run_consumer(huey: Huey, workers: int) -> None:
         backoff=1.0,
         max_delay=POLL_INTERVAL,
     )
-    consumer.run()
+    try:
+        consumer.run()
+    finally:
+        SUPERVISOR.stop()

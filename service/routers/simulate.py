@@ -13,9 +13,16 @@ from starlette.concurrency import run_in_threadpool
 from service import simulation_request
 from service.http_io import CSV, JSON, media_type, read_body, wants
 from service.jobs.huey_app import enqueue
-from service.jobs.liveness import end_lost_jobs, process_alive
+from service.jobs.leases import lease_lapsed, reap, reap_now_and_then
 from service.jobs.status import FINISHED, JobStatus
-from service.jobs.store import Job, QueueFullError, iso, job_store
+from service.jobs.store import (
+    Idempotency,
+    IdempotencyConflictError,
+    Job,
+    QueueFullError,
+    iso,
+    job_store,
+)
 from service.openapi_spec import problem_responses, request_body
 from service.problems import ProblemError
 from service.schemas import History, JobList, JobSummary, SimulationRequest
@@ -55,6 +62,9 @@ def job_model(job: Job, history: bool = True) -> JobModel:
             "result": result,
             "error": job.error,
             "expires_at": expires,
+            "attempts": job.attempts,
+            "campaign_id": job.campaign_id,
+            "request_id": job.request_id,
         }
     )
 
@@ -65,11 +75,33 @@ def _owner(request: Request) -> str | None:
     return owner
 
 
+def _request_id(request: Request) -> str | None:
+    """The request's id (see :mod:`service.logs`)."""
+    request_id: str | None = getattr(request.state, "request_id", None)
+    return request_id
+
+
+def idempotency_key(request: Request) -> str | None:
+    """The Idempotency-Key header: 1 to 255 printable characters, else 400."""
+    key = request.headers.get("idempotency-key")
+    if key is None:
+        return None
+    if not 1 <= len(key) <= 255 or not key.isprintable():
+        raise ProblemError(
+            400, "Idempotency-Key: give 1 to 255 printable characters (a UUID, for instance)."
+        )
+    return key
+
+
 def _get(job_id: str, owner: str | None) -> Job:
     store = job_store()
     job = store.get(job_id)
-    if job is not None and job.status is JobStatus.RUNNING and not _worker_alive(job):
-        end_lost_jobs(store)
+    if (
+        job is not None
+        and job.status is JobStatus.RUNNING
+        and lease_lapsed(job.lease_holder, job.lease_expires, time.time())
+    ):
+        reap(store)
         job = store.get(job_id)
     # Another caller's job is as absent as one that never was, and so is an expired one
     # (deleted at the next submission or start).
@@ -83,39 +115,54 @@ def _get(job_id: str, owner: str | None) -> Job:
     return job
 
 
-def _worker_alive(job: Job) -> bool:
-    return job.worker is None or process_alive(job.worker)
-
-
 def _list(limit: int, offset: int, owner: str | None) -> tuple[list[Job], int]:
     store = job_store()
-    end_lost_jobs(store)
+    reap_now_and_then(store)
     return store.list_jobs(limit, offset, owner)
 
 
-def _submit(body: bytes, owner: str | None) -> Job:
+def queue_full(full: QueueFullError) -> ProblemError:
+    """The 429 of a submission the queue's limits refuse."""
+    whose, variable = _QUEUE_LIMITS[full.scope]
+    return ProblemError(
+        429,
+        f"{full.limit:,} jobs are queued or running, {whose} limit ({variable}); "
+        "submit again later.",
+        headers={"Retry-After": QUEUE_FULL_RETRY_AFTER},
+    )
+
+
+def idempotency_conflict(conflict: IdempotencyConflictError) -> ProblemError:
+    """The 422 of an Idempotency-Key used before for another submission."""
+    return ProblemError(
+        422,
+        f"Idempotency-Key {conflict.key!r} was used before for a different {conflict.kind} "
+        "request; send a new key for a new request.",
+    )
+
+
+def _submit(body: bytes, owner: str | None, key: str | None, request_id: str | None) -> Job:
     settings = get_settings()
     store = job_store()
     request = simulation_request.prepare(body)  # 422 before any job exists
     # Expired jobs go here, where the store is written anyway: no timer to run.
     store.purge_finished(time.time() - settings.job_retention)
-    end_lost_jobs(store)  # they hold no worker and no place in the queue
+    reap_now_and_then(store)  # lapsed jobs hold no worker and no place in the queue
     try:
         job = store.create(
             request,
             owner,
             limit=settings.max_queued_jobs,
             owner_limit=settings.max_queued_jobs_per_caller,
+            idempotency=Idempotency.of(key, "simulation", request) if key else None,
+            request_id=request_id,
         )
     except QueueFullError as full:
-        whose, variable = _QUEUE_LIMITS[full.scope]
-        raise ProblemError(
-            429,
-            f"{full.limit:,} jobs are queued or running, {whose} limit ({variable}); "
-            "submit again later.",
-            headers={"Retry-After": QUEUE_FULL_RETRY_AFTER},
-        ) from None
-    enqueue(job.id)
+        raise queue_full(full) from None
+    except IdempotencyConflictError as conflict:
+        raise idempotency_conflict(conflict) from None
+    if not job.replayed:  # a replayed key's job was queued by its first request
+        enqueue(job.id)
     return job
 
 
@@ -134,10 +181,15 @@ _QUEUE_LIMITS = {
     responses=problem_responses(400, 404, 413, 415, 422, 429),
 )
 async def submit(request: Request, response: Response) -> JobModel:
-    """Queue a nonlinear time-domain simulation of a case; poll the Location it answers."""
+    """Queue a nonlinear time-domain simulation of a case; poll the Location it answers.
+
+    With an ``Idempotency-Key`` header, a request repeated with the same key and body
+    answers the job the first one made (nothing new is queued); the same key with another
+    body is a 422."""
     media_type(request)
+    key = idempotency_key(request)
     body = await read_body(request, get_settings().max_body_bytes)
-    job = await run_in_threadpool(_submit, body, _owner(request))
+    job = await run_in_threadpool(_submit, body, _owner(request), key, _request_id(request))
     response.headers["Location"] = f"/simulate/{job.id}"
     response.headers["Retry-After"] = RETRY_AFTER
     return job_model(job)
