@@ -1,4 +1,8 @@
 # The squeal service. Build: docker build -t squeal .   Run: docker run -p 8000:8000 squeal
+# One image, three roles by its command: `squeal serve` (API and workers, the embedded SQLite
+# queue and store in /data: the default), `squeal serve --workers 0` (an API replica) and
+# `squeal worker` (a worker host); the replicas and workers meet through SQUEAL_QUEUE_URL and
+# SQUEAL_STORE_URL (compose.yaml).
 FROM python:3.11-slim
 
 ENV PYTHONDONTWRITEBYTECODE=1 \
@@ -22,5 +26,6 @@ RUN pip install --no-cache-dir . && squeal warmup \
 USER squeal
 VOLUME ["/data"]
 EXPOSE 8000
+# The API's; a worker container's is `squeal check-worker` (compose.yaml).
 HEALTHCHECK --interval=30s --timeout=3s CMD python -c "import urllib.request as u; u.urlopen('http://127.0.0.1:8000/health')"
 CMD ["squeal", "serve"]

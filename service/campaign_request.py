@@ -10,24 +10,9 @@ from pydantic import ValidationError
 from service.body_validation import BodyValidator, validated_json
 from service.problems import ProblemError, from_validation_errors
 from service.schemas import CampaignRequest, SimulationSettings
-from service.simulation_request import prepare_case
+from service.simulation_request import prepare_cases
 
 _REQUEST = BodyValidator(CampaignRequest)
-
-
-def _within(problem: ProblemError, index: int) -> ProblemError:
-    """A case's problem with its fields named inside the campaign (``cases.3.contact.angle``)."""
-    prefix = f"cases.{index}"
-
-    def named(field: str) -> str:
-        return prefix if field in ("", "(body)") else f"{prefix}.{field}"
-
-    errors = [{**e, "field": named(e.get("field", ""))} for e in problem.errors or []]
-    if errors:
-        detail = f"{errors[0]['field']}: {errors[0]['message']}"
-    else:
-        detail = f"{prefix}: {problem.detail}"
-    return ProblemError(problem.status, detail, errors or None)
 
 
 def prepare(body: bytes) -> tuple[list[dict[str, Any]], dict[str, Any]]:
@@ -54,10 +39,4 @@ def prepare(body: bytes) -> tuple[list[dict[str, Any]], dict[str, Any]]:
             [{"field": field, "message": message, "type": "value_error"}],
         )
     settings = request.simulation or SimulationSettings()
-    requests = []
-    for index, case in enumerate(request.cases):
-        try:
-            requests.append(prepare_case(case, settings))
-        except ProblemError as problem:
-            raise _within(problem, index) from None
-    return requests, settings.model_dump()
+    return prepare_cases(request.cases, settings, "cases."), settings.model_dump()

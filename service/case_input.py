@@ -667,10 +667,16 @@ def batch_from_cases(cases: Sequence[Case], prefix: str = "cases.") -> CaseBatch
     return build_batch(merged_cases(cases, prefix))
 
 
-def batch_from_stored(case: dict[str, Any]) -> CaseBatch:
+def stored_case(case: dict[str, Any]) -> Case:
     """A stored case (a job's request, as :func:`service.simulation_request.prepare` wrote
-    it, or an earlier release did) to the domain's batch of one, validated again."""
-    return batch_from_cases([_validated(CASE_ADAPTER.validate_python, case)], prefix="")
+    it, or an earlier release did), validated again."""
+    validated: Case = _validated(CASE_ADAPTER.validate_python, case)
+    return validated
+
+
+def batch_from_stored(case: dict[str, Any]) -> CaseBatch:
+    """A stored case to the domain's batch of one, validated again."""
+    return batch_from_cases([stored_case(case)], prefix="")
 
 
 def _csv_value(column: str, text: str) -> Any:

@@ -388,6 +388,26 @@ def _case_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _check_worker(args: argparse.Namespace) -> int:
+    """Exit 0 while a worker supervisor of this machine beats in the store (a container's
+    health check), else 1 with one line saying why."""
+    import time
+
+    from service.jobs.leases import live, node
+    from service.jobs.store import job_store
+
+    try:
+        workers = live(job_store().workers(), time.time())
+    except Exception as exc:
+        raise CliError(f"the job store did not answer: {type(exc).__name__}", JOB_FAILED) from None
+    mine = [w for w in workers if w.host == node()]
+    if not mine:
+        raise CliError(f"no live worker of {node()} in the store", JOB_FAILED)
+    if all(w.ready_at is None for w in mine):
+        raise CliError(f"the workers of {node()} are still loading their kernel", JOB_FAILED)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="squeal", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -410,6 +430,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     worker.add_argument("--log-level", default="info")
     worker.set_defaults(func=_worker)
+    check = sub.add_parser(
+        "check-worker",
+        help="exit 0 while a worker of this machine beats in the store (a health check)",
+    )
+    check.set_defaults(func=_check_worker)
     warmup = sub.add_parser("warmup", help="compile the kernels into their on-disk cache")
     warmup.set_defaults(func=_warmup)
     predict = sub.add_parser(

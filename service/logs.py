@@ -111,8 +111,10 @@ def configure(fmt: str, level: str = "info") -> dict[str, Any]:
         },
         "loggers": {
             name: {"handlers": ["stderr"], "level": level_name, "propagate": False}
-            for name in ("squeal", "uvicorn", "uvicorn.error", "uvicorn.access", "huey")
-        },
+            for name in ("squeal", "uvicorn", "uvicorn.error", "uvicorn.access")
+        }
+        # Huey's two lines a task repeat the service's own ("job … started/succeeded").
+        | {"huey": {"handlers": ["stderr"], "level": "WARNING", "propagate": False}},
     }
     logging.config.dictConfig(config)
     return config

@@ -3,8 +3,10 @@ request a job runs from."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
 from pydantic import ValidationError
 
 from domain.batch import CASE_LAYOUT, CaseBatch
@@ -26,13 +28,19 @@ from service.settings import get_settings
 _REQUEST = BodyValidator(SimulationRequest)
 
 
-def _problem(error: SimulationInputError) -> ProblemError:
-    # A case field by its path in the case, a run setting under "simulation".
-    field = CASE_LAYOUT.get(error.parameter, f"simulation.{error.parameter}")
+def _problem(error: SimulationInputError, case: str = "") -> ProblemError:
+    """A run the engine refuses: a case field by its path in the case (after ``case``, the
+    case's own path within a campaign), a run setting under "simulation" (shared by every
+    case; ``case`` then said in the message)."""
+    if error.parameter in CASE_LAYOUT:
+        field, message = f"{case}{CASE_LAYOUT[error.parameter]}", error.message
+    else:
+        field = f"simulation.{error.parameter}"
+        message = f"{case.rstrip('.')}: {error.message}" if case else error.message
     return ProblemError(
         422,
-        f"{field}: {error.message}",
-        [{"field": field, "message": error.message, "type": "value_error"}],
+        f"{field}: {message}",
+        [{"field": field, "message": message, "type": "value_error"}],
     )
 
 
@@ -56,45 +64,77 @@ def prepare(body: bytes) -> dict[str, Any]:
 
 def prepare_case(case: Case, settings: SimulationSettings) -> dict[str, Any]:
     """The job request of a validated case and run settings (as :func:`prepare`)."""
-    merged = case_input.merged_cases([case], "")
-    wheel_mode = None
-    if merged.wheels is not None:
+    return prepare_cases([case], settings)[0]
+
+
+def prepare_cases(
+    cases: Sequence[Case], settings: SimulationSettings, prefix: str = ""
+) -> list[dict[str, Any]]:
+    """The job requests of validated cases sharing run settings, as :func:`prepare` stores
+    them, checked together (one prediction, one batch); a case's problem names it by
+    ``prefix`` and its place (``cases.3.contact.angle``), the first case refused first."""
+    merged = case_input.merged_cases(cases, prefix)
+    wheels = merged.wheels
+    n = len(cases)
+    resolved = [merged.case(i, curving=False) for i in range(n)] if wheels is None else []
+    modes: list[int | None] = [None] * n
+    if wheels is not None:
         # A wheel of several modes: the run is of the mode that grows fastest, the one whose
         # squeal /predict reports; any mode /predict refuses is refused here too.
         prediction = predict(case_input.build_batch(merged))
-        require_computed(prediction, "", merged.wheels)
-        row = int(dominant_modes(prediction.growth_rate.ravel(), merged.wheels.counts)[0])
-        resolved, wheel_mode = merged.row_case(row), row + 1
-    else:
-        resolved = merged.case(0, curving=False)
-    batch = case_input.batch_from_stored(resolved)
+        require_computed(prediction, prefix, wheels)
+        dominant = dominant_modes(prediction.growth_rate.ravel(), wheels.counts)
+        for i in range(n):
+            if wheels.given[i]:
+                row = int(dominant[i])
+                resolved.append(merged.row_case(row))
+                modes[i] = row - wheels.starts[i] + 1
+            else:
+                resolved.append(merged.case(i, curving=False))
+    stored = [case_input.stored_case(r) for r in resolved]
+    batch = case_input.batch_from_cases(stored, prefix)
     # A case /predict refuses (a statically divergent structure) is no simulation either.
-    require_computed(predict(batch), "")
+    require_computed(predict(batch), prefix)
     try:
         check_case(batch)
-        rate = float(run_sample_rate(batch, settings.duration, settings.sample_rate)[0])
-    except SimulationInputError as exc:
-        raise _problem(exc) from None
+        rates = run_sample_rate(batch, settings.duration, settings.sample_rate)
+    except SimulationInputError:
+        # Which case: the first refused alone (only on the way to a 422).
+        for i, case in enumerate(stored):
+            one = case_input.batch_from_cases([case], prefix)
+            try:
+                check_case(one)
+                run_sample_rate(one, settings.duration, settings.sample_rate)
+            except SimulationInputError as exc:
+                raise _problem(exc, f"{prefix}{i}." if prefix else "") from None
+        raise  # refused together but not alone: not expected
     budget = get_settings().max_job_steps
-    attempts = float(estimated_attempts(batch, settings.duration)[0])
-    if attempts > budget:
+    attempts = estimated_attempts(batch, settings.duration)
+    over = np.flatnonzero(attempts > budget)
+    if over.size:
         # The fastest mode sets the step: a run longer than the budget allows is refused now,
         # rather than failing in the worker.
-        longest = settings.duration * budget / attempts
+        i = int(over[0])
+        longest = settings.duration * budget / attempts[i]
         raise _problem(
             SimulationInputError(
                 "duration",
-                f"{settings.duration:g} s of this case needs about {attempts:.3g} integration "
-                f"steps (its fastest mode sets the step), above the budget of {budget:,}: at "
-                f"most {longest:.3g} s",
-            )
+                f"{settings.duration:g} s of this case needs about {attempts[i]:.3g} "
+                f"integration steps (its fastest mode sets the step), above the budget of "
+                f"{budget:,}: at most {longest:.3g} s",
+            ),
+            f"{prefix}{i}." if prefix else "",
         )
-    return {
-        "case": resolved,
-        "case_id": case.id,
-        "wheel_mode": wheel_mode,
-        "simulation": {**settings.model_dump(), "sample_rate": rate},
-    }
+    run = settings.model_dump()
+    return [
+        {
+            "case": resolved[i],
+            "case_id": cases[i].id,
+            "wheel_mode": modes[i],
+            "simulation": {**run, "sample_rate": float(rates[i])},
+        }
+        for i in range(n)
+    ]
 
 
 def request_case(request: dict[str, Any]) -> CaseBatch:

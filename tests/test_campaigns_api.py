@@ -224,3 +224,55 @@ async def test_metrics_in_the_prometheus_text_format(client: httpx.AsyncClient) 
     runs = families["squeal_job_run_seconds"].samples
     count = next(s.value for s in runs if s.name.endswith("_count"))
     assert count == job_store().counts()["succeeded"]  # type: ignore[index]
+
+
+async def test_a_campaign_stores_what_simulate_would_for_each_case(
+    client: httpx.AsyncClient,
+) -> None:
+    # The cases checked together give each the job request /simulate makes of it alone:
+    # a wheel of two modes runs its dominant mode, the others their own case.
+    two_modes = {
+        "id": "modes",
+        "preset": "meehan2020",
+        "contact": {"angle": 0.08},
+        "wheel": {
+            "position": "leading_outer",
+            "modes": [
+                {"mass": 74.5, "damping": 60.0, "stiffness": 3.0e9},
+                {"mass": 74.5, "damping": 103.0, "stiffness": 3.57e9},
+            ],
+        },
+    }
+    cases = [
+        {"id": "plain", "preset": "meehan2020-viscous"},
+        two_modes,
+        {"id": "angle", "preset": "meehan2020", "contact": {"angle": 0.12}},
+    ]
+    campaign = (await submit(client, {"cases": cases, "simulation": SHORT})).json()
+    rows = (await client.get(f"/campaigns/{campaign['id']}/results")).json()["results"]
+    store = job_store()
+    for case, row in zip(cases, rows, strict=True):
+        alone = await client.post(
+            "/simulate", content=json.dumps({**case, "simulation": SHORT}), headers=JSON_BODY
+        )
+        mine, theirs = store.get(row["job_id"]), store.get(alone.json()["id"])
+        assert mine is not None and theirs is not None
+        assert mine.request == theirs.request, case["id"]
+    assert store.get(rows[1]["job_id"]).request["wheel_mode"] in (1, 2)  # type: ignore[union-attr]
+    await client.delete(f"/campaigns/{campaign['id']}")
+
+
+async def test_a_case_over_the_step_budget_is_named_in_the_campaign(
+    client: httpx.AsyncClient, setting: Setting
+) -> None:
+    # Table 1 needs about 1.3e5 step attempts a second; a wheel ten times stiffer, about
+    # 3.2 times as many (its mode the fastest).
+    setting("max_job_steps", "200000")
+    body = campaign_body(3, duration=1.0)
+    body["cases"][2]["wheel"] = {"stiffness": 3.57e10}
+    r = await submit(client, body)
+    assert r.status_code == 422, r.text
+    error = r.json()["errors"][0]
+    assert error["field"] == "simulation.duration" and error["message"].startswith("cases.2:")
+    del body["cases"][2]["wheel"]
+    assert (await submit(client, body)).status_code == 202

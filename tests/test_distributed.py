@@ -52,12 +52,13 @@ class Cluster:
 
 
 def start_cluster(
-    tmp_path: Path,
-    postgres_url: str,
-    redis_url: str,
+    parts: tuple[Path, str, str, list[Cluster]],
     lease: float,
     worker_nodes: tuple[str | None, str | None] = (None, None),
 ) -> Cluster:
+    """Two API replicas and two workers, recorded for the fixture to stop (even if they
+    never get ready), once both workers are ready."""
+    tmp_path, postgres_url, redis_url, started = parts
     env = {
         "SQUEAL_QUEUE_URL": redis_url,
         "SQUEAL_STORE_URL": postgres_url,
@@ -70,6 +71,8 @@ def start_cluster(
         Worker(f"worker-{i}", {**env, **({"SQUEAL_NODE_NAME": node} if node else {})}, tmp_path)
         for i, node in zip((1, 2), worker_nodes, strict=True)
     ]
+    cluster = Cluster(apis, workers, postgres_url, redis_url)
+    started.append(cluster)
     for p in [*apis, *workers]:
         p.start()
     with apis[0].client() as c:
@@ -79,7 +82,7 @@ def start_cluster(
             return r.status_code == 200 and r.json()["live_workers"] == 2
 
         wait_until(both_ready, "both workers ready", deadline=120)
-    return Cluster(apis, workers, postgres_url, redis_url)
+    return cluster
 
 
 @pytest.fixture
@@ -110,9 +113,7 @@ def test_a_campaign_survives_a_killed_worker_and_a_flushed_redis(
 ) -> None:
     import redis
 
-    tmp_path, postgres_url, redis_url, started = cluster_parts
-    cluster = start_cluster(tmp_path, postgres_url, redis_url, lease=3.0)
-    started.append(cluster)
+    cluster = start_cluster(cluster_parts, lease=3.0)
     n = 400
     body = {
         "cases": [
@@ -131,7 +132,7 @@ def test_a_campaign_survives_a_killed_worker_and_a_flushed_redis(
         killed = cluster.workers[0]
         killed.kill()  # SIGKILL: its job processes die with it (PR_SET_PDEATHSIG)
         wait_until(lambda: counts(poll_on, campaign)["counts"]["succeeded"] >= 200, "200 done")
-        flushed = redis.Redis.from_url(redis_url)
+        flushed = redis.Redis.from_url(cluster.redis_url)
         waiting = counts(poll_on, campaign)["counts"]["queued"]
         assert waiting > 50 and flushed.dbsize() > 0
         flushed.flushdb()  # the queue's messages are gone; the store still has the jobs
@@ -176,10 +177,8 @@ def test_lease_expiry_requeues_only_the_dead_workers_jobs(
 ) -> None:
     # The workers name themselves as two machines: no process can see the other's die, so
     # only the lease running out tells.
-    tmp_path, postgres_url, redis_url, started = cluster_parts
     lease = 2.0
-    cluster = start_cluster(tmp_path, postgres_url, redis_url, lease, ("node-a", "node-b"))
-    started.append(cluster)
+    cluster = start_cluster(cluster_parts, lease, ("node-a", "node-b"))
     store = cluster.store()
     body = {"preset": "meehan2020-stiffness", "simulation": {"duration": 25, "max_points": 50}}
     with cluster.apis[0].client() as c:
@@ -222,9 +221,7 @@ def test_lease_expiry_requeues_only_the_dead_workers_jobs(
 def test_a_cut_off_worker_cannot_overwrite_the_run_that_replaced_it(
     cluster_parts: tuple[Path, str, str, list[Cluster]],
 ) -> None:
-    tmp_path, postgres_url, redis_url, started = cluster_parts
-    cluster = start_cluster(tmp_path, postgres_url, redis_url, 1.5, ("node-a", "node-b"))
-    started.append(cluster)
+    cluster = start_cluster(cluster_parts, 1.5, ("node-a", "node-b"))
     store = cluster.store()
     body = {"preset": "meehan2020-stiffness", "simulation": {"duration": 10, "max_points": 50}}
     with cluster.apis[1].client() as c:
@@ -260,9 +257,7 @@ def test_idempotency_and_metrics_across_replicas(
 ) -> None:
     from prometheus_client.parser import text_string_to_metric_families
 
-    tmp_path, postgres_url, redis_url, started = cluster_parts
-    cluster = start_cluster(tmp_path, postgres_url, redis_url, lease=5.0)
-    started.append(cluster)
+    cluster = start_cluster(cluster_parts, lease=5.0)
     body = {"preset": "meehan2020", "simulation": {"duration": 0.5}}
     one, two = (api.client() for api in cluster.apis)
     with one, two:

@@ -21,7 +21,7 @@ import pytest
 
 from service.jobs.databases import Database, PostgresDatabase, SqliteDatabase, open_database
 from service.jobs.leases import gone_from_this_host, node
-from service.jobs.migrations import LATEST, migrate, schema_version
+from service.jobs.migrations import LATEST, MIGRATIONS, migrate, schema_version
 from service.jobs.status import JobStatus
 from service.jobs.store import (
     Idempotency,
@@ -295,3 +295,37 @@ def test_workers_register_beat_and_leave(store: SqlJobStore) -> None:
     assert worker.concurrency == 2 and worker.ready_at is not None
     store.remove_worker("h/1/a")
     assert store.workers() == []
+
+
+def test_jobs_queued_before_the_migration_are_found_when_the_queue_lost_them(
+    tmp_path: Path,
+) -> None:
+    path = tmp_path / "squeal.db"
+    database = SqliteDatabase(path)
+    with database.session(transaction=True) as session:
+        session.execute(
+            "create table schema_migrations (version integer primary key, "
+            "applied_at double precision not null)"
+        )
+        for statement in MIGRATIONS[0][2]:
+            session.execute(statement)
+        session.execute("insert into schema_migrations values (1, 0)")
+        session.execute(
+            "insert into jobs (id, status, created_at, request) values ('q', 'queued', 1.0, '{}')"
+        )
+    store = SqlJobStore(database)
+    assert store.stray(time.time()) == ["q"]
+
+
+def test_a_workers_postgresql_store_skips_the_flush_wait_in_its_own_schema(
+    postgres_url: str,
+) -> None:
+    schema = postgres_url.rsplit("%3D", 1)[1]
+    for wait, expected in ((True, "on"), (False, "off")):
+        db = PostgresDatabase(postgres_url, pool_size=1, wait_for_flush=wait)
+        with db.session() as session:
+            row = session.execute(
+                "select current_schema() as schema, current_setting('synchronous_commit') as s"
+            ).fetchone()
+        db.close()
+        assert (row["schema"], row["s"]) == (schema, expected)

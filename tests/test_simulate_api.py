@@ -100,11 +100,12 @@ async def test_a_run_beyond_the_step_budget_is_refused_before_any_job(
 def test_a_job_past_its_wall_clock_budget_fails_with_a_code(
     tmp_path: Any, setting: Setting
 ) -> None:
+    from service.jobs.databases import SqliteDatabase
     from service.jobs.runner import execute
-    from service.jobs.store import SqliteJobStore
+    from service.jobs.store import SqlJobStore
     from service.simulation_request import prepare
 
-    store = SqliteJobStore(tmp_path / "jobs.db")
+    store = SqlJobStore(SqliteDatabase(tmp_path / "jobs.db"))
     job = store.create(prepare(b'{"preset": "meehan2020", "simulation": {"duration": 2}}'))
     setting("max_job_seconds", "0.001")
     execute(store, job.id)

@@ -1,7 +1,8 @@
 """The job queue: Huey, built on first use, carrying job ids to the workers.
 
 ``SQUEAL_QUEUE_URL`` names its storage: absent or ``sqlite:`` for SqliteHuey in
-``SQUEAL_DATA_DIR`` (the embedded default, no server), ``redis://host:port/db`` for RedisHuey.
+``SQUEAL_DATA_DIR/queue.db`` (the embedded default, no server), ``redis://host:port/db``
+for RedisHuey.
 A task takes a job id and nothing else; everything about the job is in the store of record
 (:mod:`service.jobs.store`), so a queue that loses its messages loses no job
 (:func:`service.jobs.leases.requeue_strays`). Nothing happens at import: the data directory
@@ -14,12 +15,16 @@ import os
 from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cache
+from pathlib import Path
 from typing import Any
 
 from huey import Huey, SqliteHuey
 
-from service.jobs.store import database_path, job_store
+from service.jobs.store import job_store
 from service.settings import get_settings
+
+#: The SQLite file of the embedded queue in the data directory.
+QUEUE_DATABASE = "queue.db"
 
 
 @dataclass(frozen=True)
@@ -67,7 +72,8 @@ def job_queue() -> JobQueue:
         # Results are the store's: Huey keeps none.
         huey = RedisHuey("squeal", url=url, results=False)
     else:
-        path = database_path()
+        # A file of its own: the queue's writes and the store's then never wait on one lock.
+        path = Path(get_settings().data_dir) / QUEUE_DATABASE
         path.parent.mkdir(parents=True, exist_ok=True)
         huey = SqliteHuey("squeal", filename=str(path), results=False)
     # Workers compile or load the simulation kernel before their first job.

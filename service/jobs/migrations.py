@@ -42,6 +42,9 @@ MIGRATIONS: tuple[tuple[int, str, tuple[str, ...]], ...] = (
             "alter table jobs add column lease_expires double precision",
             "alter table jobs add column max_attempts integer not null default 3",
             "alter table jobs add column enqueued_at double precision",
+            # Jobs queued before: found by the reapers as lost if the queue no longer has them
+            # (the embedded queue moved to a file of its own, queue.db).
+            "update jobs set enqueued_at = created_at",
             "alter table jobs add column request_id text",
             "alter table jobs add column campaign_id text",
             "alter table jobs add column case_index integer",

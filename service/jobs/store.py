@@ -32,7 +32,7 @@ from service.jobs.migrations import migrate
 from service.jobs.status import FINISHED, JobStatus
 from service.settings import get_settings
 
-#: The SQLite file of the job tables (and of Huey's embedded queue) in the data directory.
+#: The SQLite file of the job tables in the data directory.
 DATABASE = "squeal.db"
 
 
@@ -407,13 +407,14 @@ class SqlJobStore:
 
     def claim(self, job_id: str, holder: str, lease: float) -> Job | None:
         now = time.time()
-        claimed = self._write(
-            "update jobs set status = 'running', started_at = ?, progress = 0, "
-            "lease_holder = ?, lease_expires = ?, attempts = attempts + 1 "
-            "where id = ? and status = 'queued' and cancel_requested = 0",
-            (now, holder, now + lease, job_id),
-        )
-        return self.get(job_id) if claimed == 1 else None
+        with self.database.session() as session:
+            row = session.execute(
+                "update jobs set status = 'running', started_at = ?, progress = 0, "
+                "lease_holder = ?, lease_expires = ?, attempts = attempts + 1 "
+                "where id = ? and status = 'queued' and cancel_requested = 0 returning *",
+                (now, holder, now + lease, job_id),
+            ).fetchone()
+        return self._job(row) if row else None
 
     def renew(self, job_id: str, holder: str, lease: float, progress: float) -> Renewal:
         with self.database.session() as session:
@@ -764,11 +765,30 @@ def _forget_inherited_store() -> None:
     job_store.cache_clear()
 
 
+#: Whether this process is a worker's (set by :func:`run_by_workers`, inherited by forks).
+_IN_WORKERS = [False]
+
+
+def run_by_workers() -> None:
+    """This process and those it forks are workers: their writes to a PostgreSQL store do not
+    wait for the server's disk. A write they could lose in a server crash is one the leases
+    make good: a claim, renewal or end lost leaves the job running under a lease that runs
+    out, and it is queued again; the submissions of the API, which a client was told of, do
+    wait."""
+    _IN_WORKERS[0] = True
+    job_store.cache_clear()
+
+
 @cache
 def job_store() -> JobStore:
     """The process's job store (the store of record), opened and migrated on first use."""
     settings = get_settings()
-    database = open_database(settings.store_url, database_path(), settings.store_pool_size)
+    database = open_database(
+        settings.store_url,
+        database_path(),
+        settings.store_pool_size,
+        wait_for_flush=not _IN_WORKERS[0],
+    )
     return SqlJobStore(database, settings.max_attempts)
 
 

@@ -22,7 +22,7 @@ from huey import Huey
 from huey.consumer import Consumer
 
 from service.jobs import leases
-from service.jobs.store import job_store
+from service.jobs.store import job_store, run_by_workers
 from service.settings import get_settings
 
 log = logging.getLogger("squeal.jobs")
@@ -161,6 +161,7 @@ def run_consumer(huey: Huey, workers: int, tied_to_parent: bool = True) -> None:
     if tied_to_parent:
         die_with_parent()
     logs.configure(get_settings().log_format)
+    run_by_workers()
     SUPERVISOR.start(workers)
     consumer = _Consumer(
         huey,
