@@ -329,3 +329,24 @@ def test_a_workers_postgresql_store_skips_the_flush_wait_in_its_own_schema(
             ).fetchone()
         db.close()
         assert (row["schema"], row["s"]) == (schema, expected)
+
+
+def test_a_job_the_queue_lost_is_handed_back_on_the_second_look_only(
+    store: SqlJobStore, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from service.jobs import huey_app, leases
+
+    queue: list[str] = []
+    monkeypatch.setattr(huey_app, "queue_depth", lambda: len(queue))
+    monkeypatch.setattr(huey_app, "pending_ids", lambda: set(queue))
+    monkeypatch.setattr(huey_app, "enqueue_many", queue.extend)
+    monkeypatch.setattr(leases, "_missing", {})
+    kept, lost, taken = (store.create(REQUEST) for _ in range(3))
+    queue.append(kept.id)  # lost's message is gone; taken's a worker took, not yet claimed
+    t = time.time() + leases.STRAY_GRACE + 1
+    assert leases.requeue_strays(store, t) == []  # first look: both only missing
+    store.claim(taken.id, "h/1", 30)  # the worker's claim lands
+    assert leases.requeue_strays(store, t + 0.1) == []  # too soon for a second look
+    assert leases.requeue_strays(store, t + leases.SECOND_LOOK) == [lost.id]
+    assert queue == [kept.id, lost.id]
+    assert leases.requeue_strays(store, t + 5) == []  # queued again: in the queue now

@@ -61,6 +61,18 @@ def queue_storage(url: str | None) -> str:
     )
 
 
+class _NoRevocation:
+    """Cancellation is the store's (a job's ``cancel_requested``), never Huey's revocation:
+    not asking for it saves a round trip to the queue's storage a task."""
+
+    def is_revoked(self, task: Any, timestamp: Any = None, peek: bool = True) -> bool:
+        return False
+
+
+class _SqliteQueue(_NoRevocation, SqliteHuey):
+    pass
+
+
 @cache
 def job_queue() -> JobQueue:
     """The configured queue, built once per process (forked workers inherit it)."""
@@ -69,13 +81,16 @@ def job_queue() -> JobQueue:
     if queue_storage(url) == "redis":
         from huey import RedisHuey
 
+        class _RedisQueue(_NoRevocation, RedisHuey):
+            pass
+
         # Results are the store's: Huey keeps none.
-        huey = RedisHuey("squeal", url=url, results=False)
+        huey = _RedisQueue("squeal", url=url, results=False)
     else:
         # A file of its own: the queue's writes and the store's then never wait on one lock.
         path = Path(get_settings().data_dir) / QUEUE_DATABASE
         path.parent.mkdir(parents=True, exist_ok=True)
-        huey = SqliteHuey("squeal", filename=str(path), results=False)
+        huey = _SqliteQueue("squeal", filename=str(path), results=False)
     # Workers compile or load the simulation kernel before their first job.
     huey.on_startup(name="warm_up")(_warm_up)
     return JobQueue(huey, huey.task(name="run_simulation")(_run_simulation))

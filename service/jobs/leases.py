@@ -86,16 +86,35 @@ class Reaped:
     strays: list[str]  #: queued jobs the queue had lost, handed to it again
 
 
+#: Queued jobs this process found missing from the queue at its last look, and when.
+_missing: dict[str, float] = {}
+_missing_lock = threading.Lock()
+
+#: Least time between the two looks that find a job missing before it counts as lost [s]:
+#: a job a worker has just taken off the queue is claimed (no longer queued) within it.
+SECOND_LOOK = 0.5
+
+
 def requeue_strays(store: JobStore, now: float) -> list[str]:
-    """Queued jobs missing from the queue (its storage lost or flushed) handed to it again."""
+    """Queued jobs missing from the queue (its storage lost or flushed) handed to it again.
+
+    A job counts as lost when two looks at least :data:`SECOND_LOOK` apart both find it
+    queued in the store, handed to the queue more than :data:`STRAY_GRACE` ago, and not in
+    the queue: a job between a worker's taking it and its claim is missing from one look
+    only. Each look reads the queue before the store, so that no job taken off the queue
+    after it was read can seem lost."""
+    depth = huey_app.queue_depth()
     queued = store.counts()[JobStatus.QUEUED]
-    if queued == 0 or huey_app.queue_depth() >= queued:
-        return []
-    candidates = store.stray(now - STRAY_GRACE)
-    if not candidates:
-        return []
-    in_queue = huey_app.pending_ids()
-    lost = [job_id for job_id in candidates if job_id not in in_queue]
+    with _missing_lock:
+        if queued <= depth:  # nothing can be missing (messages of jobs since ended aside)
+            _missing.clear()
+            return []
+        in_queue = huey_app.pending_ids()
+        missing = [j for j in store.stray(now - STRAY_GRACE) if j not in in_queue]
+        lost = [j for j in missing if now - _missing.get(j, now) >= SECOND_LOOK]
+        seen = {j: _missing.get(j, now) for j in missing if j not in set(lost)}
+        _missing.clear()
+        _missing.update(seen)
     huey_app.enqueue_many(lost)
     store.mark_enqueued(lost, now)
     return lost

@@ -52,6 +52,9 @@ MIGRATIONS: tuple[tuple[int, str, tuple[str, ...]], ...] = (
             "alter table jobs add column summary text",
             "create index jobs_campaign on jobs (campaign_id, case_index)",
             "create index jobs_lease on jobs (status, lease_expires)",
+            # Its leading column serves what jobs_status did: one index less to write at
+            # every change of state.
+            "drop index jobs_status",
             "create table campaigns (id text primary key, owner text, "
             "created_at double precision not null, total integer not null, "
             "simulation text not null, request_id text, "
@@ -89,6 +92,10 @@ def _adopt_unversioned(session: Session) -> None:
     for column, kind in (("owner", "text"), ("worker", "integer")):
         if column not in names:
             session.execute(f"alter table jobs add column {column} {kind}")
+    # Version 1's indexes, which the earliest stores lacked (the only "if not exists": what
+    # an unversioned store holds is not known otherwise).
+    for statement in MIGRATIONS[0][2][1:]:
+        session.execute(statement.replace("create index", "create index if not exists", 1))
     session.execute("insert into schema_migrations values (1, ?)", (time.time(),))
 
 

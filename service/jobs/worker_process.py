@@ -84,11 +84,14 @@ def load_kernels(engine: bool = True) -> float:
 def warm_up() -> None:
     """A worker's start: its kernels loaded and a short job's whole path run once (its
     imports, validators and kernel specialisations), then ready."""
+    from service import allocator
     from service.jobs.runner import run_request
     from service.simulation_request import prepare
 
     took = load_kernels()
     run_request(prepare(b'{"preset": "meehan2020", "simulation": {"duration": 0.001}}'))
+    # As the API does: the collector never walks what start-up made (numba's, pydantic's).
+    allocator.tune_garbage_collector()
     if SUPERVISOR.id is not None:
         job_store().worker_ready(SUPERVISOR.id)
     log.info("simulation kernel ready in %.2f s", took)
