@@ -147,8 +147,24 @@ class RequestIds:
                 message["headers"] = [*message.get("headers", ()), header]
             await send(message)
 
+        started = [False]
+
+        async def send_tracked(message: Message) -> None:
+            if message["type"] == "http.response.start":
+                started[0] = True
+            await send_with_id(message)
+
         token = current_request_id.set(request_id)
         try:
-            await self.app(scope, receive, send_with_id)
+            await self.app(scope, receive, send_tracked)
+        except Exception as exc:
+            # Answered here rather than by Starlette's outermost error middleware, so that
+            # a failure's answer and its log line carry the request's id too.
+            logging.getLogger("squeal.requests").exception("request failed")
+            if started[0]:
+                raise
+            from service.problems import unexpected
+
+            await unexpected(exc).response(scope["path"])(scope, receive, send_with_id)
         finally:
             current_request_id.reset(token)

@@ -67,7 +67,7 @@ def create_app() -> FastAPI:
     async def ready() -> Readiness:
         """Readiness: a live simulation worker (on any host) has loaded its kernel (on the
         first start after an install, compiling it takes minutes), so a job starts at once."""
-        workers = live(await run_in_threadpool(job_store().workers), time.time())
+        workers = live(await run_in_threadpool(lambda: job_store().workers()), time.time())
         loaded = [w.ready_at for w in workers if w.ready_at is not None]
         if not loaded:
             raise ProblemError(

@@ -44,6 +44,11 @@ LATENCY = Histogram(
 class StoreCollector(Collector):
     """The jobs' figures, read from the store at each scrape."""
 
+    def describe(self) -> list[Metric]:
+        # Nothing to describe ahead: registering must not open the store (it would, to
+        # collect, without this).
+        return []
+
     def collect(self) -> Iterator[Metric]:
         from service.jobs import huey_app
         from service.jobs.leases import live

@@ -160,6 +160,7 @@ def install(app: FastAPI) -> None:
                 (SimulationRequest, "validation"),
                 (RiskRequest, "validation"),
                 (RiskBatchRequest, "validation"),
+                (CampaignRequest, "validation"),
                 (Problem, "validation"),
             ],
             ref_template="#/components/schemas/{model}",

@@ -178,4 +178,37 @@ def install(app: FastAPI) -> None:
 
     @app.exception_handler(Exception)
     async def _unexpected(request: Request, exc: Exception) -> Response:
-        return ProblemError(500, "The service failed on this request.").response(request.url.path)
+        return unexpected(exc).response(request.url.path)
+
+
+def unexpected(exc: Exception) -> ProblemError:
+    """The problem of an exception nothing else answered: 503 with Retry-After where the job
+    store or queue could not be reached (the request may be sent again), else 500."""
+    if _unreachable(exc):
+        return ProblemError(
+            503,
+            "The job store or queue cannot be reached just now; send the request again.",
+            headers={"Retry-After": "5"},
+        )
+    return ProblemError(500, "The service failed on this request.")
+
+
+def _unreachable(exc: BaseException) -> bool:
+    import sqlite3
+
+    import psycopg
+    import psycopg_pool
+    import redis
+
+    return isinstance(
+        exc,
+        (
+            sqlite3.OperationalError,
+            psycopg.OperationalError,
+            psycopg_pool.PoolTimeout,
+            redis.exceptions.ConnectionError,
+            redis.exceptions.TimeoutError,
+            ConnectionError,
+            TimeoutError,
+        ),
+    )

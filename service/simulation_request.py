@@ -98,7 +98,7 @@ def prepare_cases(
     try:
         check_case(batch)
         rates = run_sample_rate(batch, settings.duration, settings.sample_rate)
-    except SimulationInputError:
+    except SimulationInputError as refused:
         # Which case: the first refused alone (only on the way to a 422).
         for i, case in enumerate(stored):
             one = case_input.batch_from_cases([case], prefix)
@@ -107,7 +107,7 @@ def prepare_cases(
                 run_sample_rate(one, settings.duration, settings.sample_rate)
             except SimulationInputError as exc:
                 raise _problem(exc, f"{prefix}{i}." if prefix else "") from None
-        raise  # refused together but not alone: not expected
+        raise _problem(refused) from None  # refused together, by no case alone: as it is
     budget = get_settings().max_job_steps
     attempts = estimated_attempts(batch, settings.duration)
     over = np.flatnonzero(attempts > budget)

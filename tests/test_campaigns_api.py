@@ -129,6 +129,7 @@ async def test_a_campaign_of_more_than_10000_cases_is_refused(client: httpx.Asyn
 async def test_a_campaign_beyond_the_queue_cap_answers_429(
     client: httpx.AsyncClient, setting: Setting
 ) -> None:
+    job_store().create({"case": {}, "simulation": {}})  # one job waits: three fit alone, not now
     setting("max_queued_jobs", str(job_store().unfinished() + 2))
     r = await submit(client, campaign_body(3))
     assert r.status_code == 429 and "SQUEAL_MAX_QUEUED_JOBS" in r.json()["detail"]
@@ -218,7 +219,9 @@ async def test_metrics_in_the_prometheus_text_format(client: httpx.AsyncClient) 
     jobs = {s.labels["status"]: s.value for s in families["squeal_jobs"].samples}
     assert set(jobs) == {"queued", "running", "succeeded", "failed", "cancelled"}
     assert jobs["queued"] == job_store().unfinished() - jobs["running"]
-    assert families["squeal_queue_depth"].samples[0].value >= 0
+    from service.jobs.huey_app import queue_depth
+
+    assert families["squeal_queue_depth"].samples[0].value == queue_depth()
     assert families["squeal_live_workers"].samples[0].value == 0  # none runs in process
     assert families["squeal_store_up"].samples[0].value == 1
     runs = families["squeal_job_run_seconds"].samples
@@ -276,3 +279,47 @@ async def test_a_case_over_the_step_budget_is_named_in_the_campaign(
     assert error["field"] == "simulation.duration" and error["message"].startswith("cases.2:")
     del body["cases"][2]["wheel"]
     assert (await submit(client, body)).status_code == 202
+
+
+async def test_a_key_whose_job_expired_makes_a_new_job(
+    client: httpx.AsyncClient, setting: Setting
+) -> None:
+    import time as clock
+
+    body = json.dumps({"preset": "meehan2020", "simulation": {"duration": 0.05}})
+    headers = {**JSON_BODY, "idempotency-key": "expiring-key"}
+    first = (await client.post("/simulate", content=body, headers=headers)).json()
+    execute(job_store(), first["id"])
+    job_store().purge_finished(clock.time() + 1)  # the job expired
+    again = await client.post("/simulate", content=body, headers=headers)
+    assert again.status_code == 202 and again.json()["id"] != first["id"]
+    campaign = (await submit(client, campaign_body(1), **{"idempotency-key": "c-exp"})).json()
+    job_store().cancel_campaign(campaign["id"])
+    job_store().purge_finished(clock.time() + 1)
+    fresh = await submit(client, campaign_body(1), **{"idempotency-key": "c-exp"})
+    assert fresh.status_code == 202 and fresh.json()["id"] != campaign["id"]
+
+
+async def test_a_campaign_larger_than_a_limit_is_422_not_429(
+    client: httpx.AsyncClient, setting: Setting
+) -> None:
+    setting("max_queued_jobs", "2")
+    r = await submit(client, campaign_body(3))
+    assert r.status_code == 422 and "SQUEAL_MAX_QUEUED_JOBS" in r.json()["detail"]
+    assert "retry-after" not in r.headers
+
+
+async def test_an_unreachable_store_is_503_with_the_request_id(
+    client: httpx.AsyncClient, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import sqlite3
+
+    class Down:
+        def get(self, job_id: str) -> None:
+            raise sqlite3.OperationalError("unable to open database file")
+
+    monkeypatch.setattr("service.routers.simulate.job_store", lambda: Down())
+    r = await client.get("/simulate/x", headers={"x-request-id": "down-1"})
+    assert r.status_code == 503 and r.headers["retry-after"] == "5"
+    assert r.headers["content-type"] == "application/problem+json"
+    assert r.headers["x-request-id"] == "down-1"

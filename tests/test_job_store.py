@@ -117,7 +117,7 @@ def test_a_result_is_written_once_and_only_by_the_lease_holder(store: SqlJobStor
     assert not store.succeed(job.id, "host-b/2", {"spl": 1.0})  # not its lease
     assert store.succeed(job.id, "host-a/1", {"spl": 2.0, "history": {"time": [0.0]}})
     assert not store.succeed(job.id, "host-a/1", {"spl": 3.0})  # the second write refused
-    assert not store.fail(job.id, PROBLEM, "host-a/1")
+    assert not store.fail(job.id, "host-a/1", PROBLEM)
     done = store.get(job.id)
     assert done is not None and done.status is JobStatus.SUCCEEDED
     assert done.result == {"spl": 2.0, "history": {"time": [0.0]}}
@@ -281,7 +281,7 @@ def test_finished_jobs_expire_with_their_keys_and_campaigns(store: SqlJobStore) 
     campaign, ids = store.create_campaign([REQUEST], {})
     for job_id in (job.id, ids[0]):
         store.claim(job_id, "h/1", 30)
-        store.fail(job_id, PROBLEM, "h/1")
+        store.fail(job_id, "h/1", PROBLEM)
     assert store.purge_finished(time.time() + 1) == 2
     assert store.get_campaign(campaign.id) is None
     assert not store.create(REQUEST, idempotency=key).replayed  # the key went with its job

@@ -26,15 +26,22 @@ CASE_OPERATIONS = (
     "POST /mitigate",
     "POST /mitigate/batch",
     "POST /simulate",
+    "POST /campaigns",
 )
 #: (operation, check, why): the refusals a schema cannot rule out, justified in the README.
 JUSTIFIED = (
     # duration × sample_rate beyond 2,000,000 samples, a rate below 8 per wheel period, a run
     # past the step budget: they relate fields (and the case's mode frequencies).
-    ("POST /simulate", "ST202", re.compile(r"simulation\.(sample_rate|duration)")),
+    *(
+        (operation, "ST202", re.compile(r"simulation\.(sample_rate|duration)"))
+        for operation in ("POST /simulate", "POST /campaigns", "Stateful tests")
+    ),
     # Angles of exactly π/2, valid for the analytical model, divide the creepage (6) by zero:
     # the case schema is shared with /predict, where they stand.
-    ("POST /simulate", "ST202", re.compile(r"needs a (contact|mode) angle below")),
+    *(
+        (operation, "ST202", re.compile(r"needs a (contact|mode) angle below"))
+        for operation in ("POST /simulate", "POST /campaigns", "Stateful tests")
+    ),
     # Fields each in range that together leave no tonal squeal to predict: a structure that
     # diverges statically, a steady state that diverges without oscillating, bilinear slopes
     # extrapolated past zero friction (relations of several fields).

@@ -136,7 +136,8 @@ async def test_finished_jobs_expire(client: httpx.AsyncClient, setting: Setting)
     store = job_store()
     job = store.create({"case": {}, "simulation": {}})
     problem = {"type": "about:blank", "title": "t", "status": 422, "detail": "d", "code": "x"}
-    store.fail(job.id, problem)
+    store.claim(job.id, "test/1", lease=60)
+    store.fail(job.id, "test/1", problem)
     shown = (await client.get(f"/simulate/{job.id}")).json()
     finished = store.get(job.id)
     assert finished is not None and finished.finished_at is not None
@@ -164,7 +165,8 @@ async def test_an_expired_job_is_gone_at_once(client: httpx.AsyncClient, setting
     store = job_store()
     job = store.create({"case": {}, "simulation": {}})
     problem = {"type": "about:blank", "title": "t", "status": 422, "detail": "d", "code": "x"}
-    store.fail(job.id, problem)
+    store.claim(job.id, "test/1", lease=60)
+    store.fail(job.id, "test/1", problem)
     assert (await client.get(f"/simulate/{job.id}")).status_code == 200
     setting("job_retention", "1e-6")  # no submission since: the row is still in the store
     assert (await client.get(f"/simulate/{job.id}")).status_code == 404

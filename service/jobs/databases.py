@@ -53,6 +53,10 @@ class Database(Protocol):
     def close(self) -> None: ...
 
 
+#: Connections a forked child inherited from its parent (see SqliteDatabase._connection).
+_INHERITED: list[sqlite3.Connection] = []
+
+
 class SqliteDatabase:
     """SQLite in WAL mode, a connection per thread of each process, kept open: safe across
     the API's threads and the worker processes of one machine.
@@ -70,8 +74,12 @@ class SqliteDatabase:
 
     def _connection(self) -> sqlite3.Connection:
         held: tuple[int, sqlite3.Connection] | None = getattr(self._local, "held", None)
-        if held is not None and held[0] == os.getpid():
-            return held[1]
+        if held is not None:
+            if held[0] == os.getpid():
+                return held[1]
+            # A parent's, inherited by a fork: kept, never used nor closed (closing it here
+            # could checkpoint or unlink the parent's write-ahead log).
+            _INHERITED.append(held[1])
         db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
         db.execute("pragma journal_mode=wal")
         db.execute("pragma synchronous=normal")

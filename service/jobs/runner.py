@@ -103,7 +103,11 @@ def _run(store: JobStore, job_id: str, me: str, lease: float, request: dict[str,
         if now < state["next"]:
             return False
         state["next"] = now + interval
-        renewal = store.renew(job_id, me, lease, float(state["progress"]))
+        try:
+            renewal = store.renew(job_id, me, lease, float(state["progress"]))
+        except Exception:  # the store away for a moment: run on, the lease decides
+            log.warning("job %s: its lease could not be renewed now", job_id, exc_info=True)
+            return False
         state["held"] = renewal.held
         return not renewal.held or renewal.cancel_requested
 
@@ -113,12 +117,12 @@ def _run(store: JobStore, job_id: str, me: str, lease: float, request: dict[str,
     except RunIncompleteError as exc:  # the case's own: a coded problem, no traceback in the log
         log.info("job %s failed: %s", job_id, exc.detail)
         problem = _problem(422, "Simulation could not be completed", exc.detail, exc.code)
-        store.fail(job_id, problem, me)
+        store.fail(job_id, me, problem)
         return
     except Exception as exc:  # the job fails; the worker lives on
         log.exception("job %s failed", job_id)
         detail = f"{type(exc).__name__}: {exc}"
-        store.fail(job_id, _problem(500, "Simulation failed", detail, "internal"), me)
+        store.fail(job_id, me, _problem(500, "Simulation failed", detail, "internal"))
         return
     if not state["held"]:
         log.warning(

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import logging
 import os
 import time
 import uuid
@@ -31,6 +32,8 @@ from service.jobs.databases import Database, Session, open_database
 from service.jobs.migrations import migrate
 from service.jobs.status import FINISHED, JobStatus
 from service.settings import get_settings
+
+log = logging.getLogger("squeal.jobs")
 
 #: The SQLite file of the job tables in the data directory.
 DATABASE = "squeal.db"
@@ -117,12 +120,14 @@ class Idempotency:
 
 
 class QueueFullError(Exception):
-    """No job was created: the unfinished jobs already reach a limit."""
+    """No job was created: the unfinished jobs already reach a limit (``larger``: the
+    submission alone is larger than the limit, and never fits)."""
 
-    def __init__(self, scope: str, limit: int) -> None:
+    def __init__(self, scope: str, limit: int, larger: bool = False) -> None:
         super().__init__(f"{limit:,} unfinished jobs ({scope})")
         self.scope = scope  #: "service" or "caller"
         self.limit = limit
+        self.larger = larger
 
 
 class IdempotencyConflictError(Exception):
@@ -196,9 +201,8 @@ class JobStore(Protocol):
         """The job ends succeeded with its result, if ``holder`` still holds its lease;
         whether it was written (a second write is refused)."""
 
-    def fail(self, job_id: str, error: dict[str, Any], holder: str | None = None) -> bool:
-        """The job ends failed with a problem document (only by the lease's holder, where
-        one is named)."""
+    def fail(self, job_id: str, holder: str, error: dict[str, Any]) -> bool:
+        """The job ends failed with a problem document, if ``holder`` still holds its lease."""
 
     def stopped(self, job_id: str, holder: str) -> bool:
         """A running job stopped on request: it ends cancelled."""
@@ -228,6 +232,9 @@ class JobStore(Protocol):
         """Queued jobs last handed to the queue before ``before``, oldest first."""
 
     def mark_enqueued(self, job_ids: Sequence[str], when: float) -> None: ...
+
+    def mark_campaign_enqueued(self, campaign_id: str, when: float) -> None:
+        """Its queued jobs were handed to the queue at ``when``."""
 
     def register_worker(self, worker_id: str, host: str, pid: int, concurrency: int) -> None: ...
 
@@ -311,6 +318,10 @@ class SqlJobStore:
         """Raise QueueFullError unless ``jobs`` more fit under the limits."""
         if limit is None and (owner is None or owner_limit is None):
             return
+        if limit is not None and jobs > limit:
+            raise QueueFullError("service", limit, larger=True)
+        if owner is not None and owner_limit is not None and jobs > owner_limit:
+            raise QueueFullError("caller", owner_limit, larger=True)
         self.database.exclusive(session)
         if limit is not None and session.execute(self._UNFINISHED).fetchone()["n"] + jobs > limit:
             raise QueueFullError("service", limit)
@@ -336,6 +347,15 @@ class SqlJobStore:
             "select fingerprint, kind, target from idempotency_keys where owner = ? and key = ?",
             (owner or "", idempotency.key),
         ).fetchone()
+        table = "jobs" if row["kind"] == "simulation" else "campaigns"
+        if not session.execute(f"select 1 from {table} where id = ?", (row["target"],)).fetchone():
+            # Its job or campaign expired (purged): the key is free again.
+            session.execute(
+                "update idempotency_keys set fingerprint = ?, kind = ?, target = ?, "
+                "created_at = ? where owner = ? and key = ?",
+                (idempotency.fingerprint, kind, target, time.time(), owner or "", idempotency.key),
+            )
+            return None
         if row["fingerprint"] != idempotency.fingerprint or row["kind"] != kind:
             raise IdempotencyConflictError(idempotency.key, kind)
         return str(row["target"])
@@ -441,14 +461,12 @@ class SqlJobStore:
             == 1
         )
 
-    def fail(self, job_id: str, error: dict[str, Any], holder: str | None = None) -> bool:
-        where = self._HELD if holder is not None else "where id = ? and status <> 'succeeded'"
-        args = (job_id, holder) if holder is not None else (job_id,)
+    def fail(self, job_id: str, holder: str, error: dict[str, Any]) -> bool:
         return (
             self._write(
                 f"update jobs set status = 'failed', finished_at = ?, error = ?, "
-                f"lease_expires = null {where}",
-                (time.time(), _dumps(error), *args),
+                f"lease_expires = null {self._HELD}",
+                (time.time(), _dumps(error), job_id, holder),
             )
             == 1
         )
@@ -508,18 +526,25 @@ class SqlJobStore:
 
     def purge_finished(self, before: float) -> int:
         with self.database.session(transaction=True) as session:
+            # A campaign's jobs go together, once the last of them ended before ``before``:
+            # its counts and results never lose a row while it is kept.
             gone = session.execute(
-                "delete from jobs where finished_at is not null and finished_at < ?", (before,)
+                "delete from jobs where finished_at is not null and finished_at < ? and "
+                "(campaign_id is null or not exists (select 1 from jobs later where "
+                "later.campaign_id = jobs.campaign_id and (later.finished_at is null or "
+                "later.finished_at >= ?)))",
+                (before, before),
             ).rowcount
-            # Keys and campaigns go with the last of their jobs.
-            session.execute(
-                "delete from idempotency_keys where created_at < ? and target not in "
-                "(select id from jobs union all select id from campaigns)",
-                (before,),
-            )
             session.execute(
                 "delete from campaigns where created_at < ? and not exists "
                 "(select 1 from jobs where jobs.campaign_id = campaigns.id)",
+                (before,),
+            )
+            # Keys go with what they made.
+            session.execute(
+                "delete from idempotency_keys where created_at < ? and not exists "
+                "(select 1 from jobs where jobs.id = idempotency_keys.target) and not exists "
+                "(select 1 from campaigns where campaigns.id = idempotency_keys.target)",
                 (before,),
             )
         return int(gone)
@@ -576,6 +601,12 @@ class SqlJobStore:
             session.executemany(
                 "update jobs set enqueued_at = ? where id = ?", [(when, i) for i in job_ids]
             )
+
+    def mark_campaign_enqueued(self, campaign_id: str, when: float) -> None:
+        self._write(
+            "update jobs set enqueued_at = ? where campaign_id = ? and status = 'queued'",
+            (when, campaign_id),
+        )
 
     # -------------------------------------------------------------- workers
 
@@ -749,6 +780,24 @@ def worker_lost(attempts: int) -> dict[str, Any]:
     }
 
 
+#: Least time between two purges of expired jobs by one process [s].
+PURGE_INTERVAL = 60.0
+_last_purge = [float("-inf")]
+
+
+def purge_now_and_then(store: JobStore) -> None:
+    """Expired jobs deleted, at most once a minute in this process (the API does it on the
+    way of a submission: no timer to run); a failure only logged, the submission goes on."""
+    now = time.monotonic()
+    if now - _last_purge[0] < PURGE_INTERVAL:
+        return
+    _last_purge[0] = now
+    try:
+        store.purge_finished(time.time() - get_settings().job_retention)
+    except Exception:
+        log.warning("expired jobs could not be deleted now", exc_info=True)
+
+
 def database_path() -> Path:
     """The SQLite file of the configured data directory."""
     return Path(get_settings().data_dir) / DATABASE
@@ -776,6 +825,10 @@ def run_by_workers() -> None:
     out, and it is queued again; the submissions of the API, which a client was told of, do
     wait."""
     _IN_WORKERS[0] = True
+    if job_store.cache_info().currsize:  # the one opened to migrate: closed, not forked
+        opened = job_store()
+        if isinstance(opened, SqlJobStore):
+            opened.database.close()
     job_store.cache_clear()
 
 

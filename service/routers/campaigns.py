@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import io
+import logging
 import time
 from typing import Any
 
@@ -24,6 +25,7 @@ from service.jobs.store import (
     QueueFullError,
     iso,
     job_store,
+    purge_now_and_then,
 )
 from service.openapi_spec import problem_responses, request_body
 from service.problems import ProblemError
@@ -44,6 +46,7 @@ from service.schemas import (
 from service.settings import get_settings
 
 router = APIRouter(prefix="/campaigns", tags=["campaigns"])
+log = logging.getLogger("squeal.jobs")
 
 #: The measures of a result listed per case, in the CSV's order.
 MEASURES = ("velocity_amplitude", "spl", "frequency", "growth_rate", "time_to_steady")
@@ -93,7 +96,7 @@ def _submit(
     settings = get_settings()
     store = job_store()
     requests, simulation = campaign_request.prepare(body)  # 422 before any job exists
-    store.purge_finished(time.time() - settings.job_retention)
+    purge_now_and_then(store)
     reap_now_and_then(store)
     try:
         campaign, job_ids = store.create_campaign(
@@ -109,7 +112,11 @@ def _submit(
         raise queue_full(full) from None
     except IdempotencyConflictError as conflict:
         raise idempotency_conflict(conflict) from None
-    huey_app.enqueue_many(job_ids)  # none for a replayed key: its first request queued them
+    try:
+        huey_app.enqueue_many(job_ids)  # none for a replayed key: its first request queued them
+        store.mark_campaign_enqueued(campaign.id, time.time())  # its last handed over now
+    except Exception:  # the jobs exist: the reapers hand them to the queue once it is back
+        log.warning("campaign %s stored but not all queued now", campaign.id, exc_info=True)
     return _model(campaign)
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
+import logging
 import time
 from typing import Any
 
@@ -22,6 +23,7 @@ from service.jobs.store import (
     QueueFullError,
     iso,
     job_store,
+    purge_now_and_then,
 )
 from service.openapi_spec import problem_responses, request_body
 from service.problems import ProblemError
@@ -30,6 +32,7 @@ from service.schemas import Job as JobModel
 from service.settings import get_settings
 
 router = APIRouter(prefix="/simulate", tags=["simulate"])
+log = logging.getLogger("squeal.jobs")
 
 #: Seconds a client should wait before polling again.
 RETRY_AFTER = "1"
@@ -122,8 +125,16 @@ def _list(limit: int, offset: int, owner: str | None) -> tuple[list[Job], int]:
 
 
 def queue_full(full: QueueFullError) -> ProblemError:
-    """The 429 of a submission the queue's limits refuse."""
+    """The 429 of a submission the queue's limits refuse now; the 422 of one larger than a
+    limit, which no wait would let in."""
     whose, variable = _QUEUE_LIMITS[full.scope]
+    if full.larger:
+        return ProblemError(
+            422,
+            f"cases: more cases than the {full.limit:,} jobs {whose} limit lets be queued or "
+            f"running at once ({variable}); submit them as smaller campaigns.",
+            [{"field": "cases", "message": f"at most {full.limit:,}", "type": "too_long"}],
+        )
     return ProblemError(
         429,
         f"{full.limit:,} jobs are queued or running, {whose} limit ({variable}); "
@@ -145,8 +156,7 @@ def _submit(body: bytes, owner: str | None, key: str | None, request_id: str | N
     settings = get_settings()
     store = job_store()
     request = simulation_request.prepare(body)  # 422 before any job exists
-    # Expired jobs go here, where the store is written anyway: no timer to run.
-    store.purge_finished(time.time() - settings.job_retention)
+    purge_now_and_then(store)
     reap_now_and_then(store)  # lapsed jobs hold no worker and no place in the queue
     try:
         job = store.create(
@@ -162,7 +172,10 @@ def _submit(body: bytes, owner: str | None, key: str | None, request_id: str | N
     except IdempotencyConflictError as conflict:
         raise idempotency_conflict(conflict) from None
     if not job.replayed:  # a replayed key's job was queued by its first request
-        enqueue(job.id)
+        try:
+            enqueue(job.id)
+        except Exception:  # the job exists: the reapers hand it to the queue once it is back
+            log.warning("job %s stored but not queued now", job.id, exc_info=True)
     return job
 
 
