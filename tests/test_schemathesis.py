@@ -56,6 +56,12 @@ JUSTIFIED = (
         )
         for operation in (*CASE_OPERATIONS, "Stateful tests")  # the same bodies, by links
     ),
+    # A rail is given in one form, vertical and lateral or in the contact direction; a field
+    # of one form makes that form's other fields required (a relation of fields).
+    *(
+        (operation, "ST202", re.compile(r"required with the rail given"))
+        for operation in (*CASE_OPERATIONS, "Stateful tests")
+    ),
     # Curve geometry whose estimated angle of attack, wheelbase / (2 · curve_radius), is
     # beyond the angle's bound (a ratio of two fields).
     *(
