@@ -39,8 +39,8 @@ unit: $(VENV)/.test
 
 test: lint typecheck unit
 
-# What runs in seconds: everything but the compiled engine, SciPy references and real
-# servers (the tests marked slow).
+# What runs in seconds: everything but the compiled engine, the SciPy and long-double
+# references and real servers (the tests marked slow).
 test-fast: $(VENV)/.test
 	$(BIN)/python -m pytest -q -m "not slow"
 

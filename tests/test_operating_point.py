@@ -96,6 +96,7 @@ def test_heavily_damped_exponents_are_the_eigenvalues_of_the_state_matrix() -> N
     assert real.mean() > 0.05  # the batch does reach overdamped modes
 
 
+@pytest.mark.slow  # a long-double reference over 3,000 cases: 5 s, a quarter of test-fast
 def test_near_critical_damping_tells_real_roots_from_complex_ones() -> None:
     # A growing wheel mode within 1e-9 to 1e-3 of critical damping (negative creep damping),
     # weakly coupled: its roots are a real pair or a complex pair of tiny frequency. Whether
