@@ -1071,16 +1071,30 @@ class History(_Output):
     creepage: list[float] = Field(description="Lateral creepage ξ (6) [-]")
 
 
+#: The squeal measures of a run, as a job's result and a campaign's results give them.
+SimulatedAmplitude = Annotated[
+    float | None,
+    Field(description="Half the peak-to-peak wheel velocity over the final settled cycles [m/s]."),
+]
+SimulatedSpl = Annotated[float | None, Field(description="(9) of that amplitude [dB].")]
+SimulatedFrequency = Annotated[
+    float | None, Field(description="Oscillation frequency, final cycles [Hz].")
+]
+SimulatedGrowthRate = Annotated[
+    float | None,
+    Field(description="Growth rate of the cycle amplitude in the exponential phase [1/s]."),
+]
+TimeToSteady = Annotated[
+    float | None, Field(description="Time to 90 % of the steady amplitude [s].")
+]
+
+
 class SimulationOutcome(_Output):
-    velocity_amplitude: float | None = Field(
-        description="Half the peak-to-peak wheel velocity over the final settled cycles [m/s]."
-    )
-    spl: float | None = Field(description="(9) of that amplitude [dB].")
-    frequency: float | None = Field(description="Oscillation frequency, final cycles [Hz].")
-    growth_rate: float | None = Field(
-        description="Growth rate of the cycle amplitude in the exponential phase [1/s]."
-    )
-    time_to_steady: float | None = Field(description="Time to 90 % of the steady amplitude [s].")
+    velocity_amplitude: SimulatedAmplitude
+    spl: SimulatedSpl
+    frequency: SimulatedFrequency
+    growth_rate: SimulatedGrowthRate
+    time_to_steady: TimeToSteady
     peak_velocity: float | None = Field(description="Largest wheel velocity, final cycles [m/s].")
     trough_velocity: float | None = Field(
         description="Smallest wheel velocity, final cycles [m/s]."
@@ -1216,15 +1230,11 @@ class CampaignResult(_Output):
     id: str = Field(description="The case's id.")
     job_id: str = Field(description="Its job (GET /simulate/{job_id}: the history).")
     status: JobStatus
-    velocity_amplitude: float | None = Field(
-        description="Half the peak-to-peak wheel velocity over the final settled cycles [m/s]."
-    )
-    spl: float | None = Field(description="(9) of that amplitude [dB].")
-    frequency: float | None = Field(description="Oscillation frequency, final cycles [Hz].")
-    growth_rate: float | None = Field(
-        description="Growth rate of the cycle amplitude in the exponential phase [1/s]."
-    )
-    time_to_steady: float | None = Field(description="Time to 90 % of the steady amplitude [s].")
+    velocity_amplitude: SimulatedAmplitude
+    spl: SimulatedSpl
+    frequency: SimulatedFrequency
+    growth_rate: SimulatedGrowthRate
+    time_to_steady: TimeToSteady
     error: JobProblem | None = Field(description="Why the job failed; null otherwise.")
 
 
