@@ -21,20 +21,13 @@ from service.jobs.status import JobStatus
 from service.jobs.store import (
     Campaign,
     Idempotency,
-    IdempotencyConflictError,
-    QueueFullError,
     iso,
     job_store,
     purge_now_and_then,
 )
 from service.openapi_spec import problem_responses, request_body
 from service.problems import ProblemError
-from service.routers.simulate import (
-    RETRY_AFTER,
-    idempotency_conflict,
-    idempotency_key,
-    queue_full,
-)
+from service.routers.simulate import RETRY_AFTER, admission_problems, idempotency_key
 from service.schemas import Campaign as CampaignModel
 from service.schemas import (
     CampaignCounts,
@@ -98,7 +91,7 @@ def _submit(
     requests, simulation = campaign_request.prepare(body)  # 422 before any job exists
     purge_now_and_then(store)
     reap_now_and_then(store)
-    try:
+    with admission_problems():
         campaign, job_ids = store.create_campaign(
             requests,
             simulation,
@@ -108,10 +101,6 @@ def _submit(
             idempotency=Idempotency.of(key, "campaign", requests) if key else None,
             request_id=request_id,
         )
-    except QueueFullError as full:
-        raise queue_full(full) from None
-    except IdempotencyConflictError as conflict:
-        raise idempotency_conflict(conflict) from None
     try:
         huey_app.enqueue_many(job_ids)  # none for a replayed key: its first request queued them
         store.mark_campaign_enqueued(campaign.id, time.time())  # its last handed over now

@@ -6,6 +6,8 @@ import csv
 import io
 import logging
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 from fastapi import APIRouter, Query, Request, Response
@@ -124,7 +126,7 @@ def _list(limit: int, offset: int, owner: str | None) -> tuple[list[Job], int]:
     return store.list_jobs(limit, offset, owner)
 
 
-def queue_full(full: QueueFullError) -> ProblemError:
+def _queue_full(full: QueueFullError) -> ProblemError:
     """The 429 of a submission the queue's limits refuse now; the 422 of one larger than a
     limit, which no wait would let in."""
     whose, variable = _QUEUE_LIMITS[full.scope]
@@ -143,7 +145,7 @@ def queue_full(full: QueueFullError) -> ProblemError:
     )
 
 
-def idempotency_conflict(conflict: IdempotencyConflictError) -> ProblemError:
+def _idempotency_conflict(conflict: IdempotencyConflictError) -> ProblemError:
     """The 422 of an Idempotency-Key used before for another submission."""
     return ProblemError(
         422,
@@ -152,13 +154,26 @@ def idempotency_conflict(conflict: IdempotencyConflictError) -> ProblemError:
     )
 
 
+@contextmanager
+def admission_problems() -> Iterator[None]:
+    """The store's refusals to admit a submission (of a job or a campaign) as problems: the
+    queue's limits (429, or 422 for a submission larger than a limit) and an
+    Idempotency-Key used before for another request (422)."""
+    try:
+        yield
+    except QueueFullError as full:
+        raise _queue_full(full) from None
+    except IdempotencyConflictError as conflict:
+        raise _idempotency_conflict(conflict) from None
+
+
 def _submit(body: bytes, owner: str | None, key: str | None, request_id: str | None) -> Job:
     settings = get_settings()
     store = job_store()
     request = simulation_request.prepare(body)  # 422 before any job exists
     purge_now_and_then(store)
     reap_now_and_then(store)  # lapsed jobs hold no worker and no place in the queue
-    try:
+    with admission_problems():
         job = store.create(
             request,
             owner,
@@ -167,10 +182,6 @@ def _submit(body: bytes, owner: str | None, key: str | None, request_id: str | N
             idempotency=Idempotency.of(key, "simulation", request) if key else None,
             request_id=request_id,
         )
-    except QueueFullError as full:
-        raise queue_full(full) from None
-    except IdempotencyConflictError as conflict:
-        raise idempotency_conflict(conflict) from None
     if not job.replayed:  # a replayed key's job was queued by its first request
         try:
             enqueue(job.id)
