@@ -31,6 +31,7 @@ from scipy import stats
 from scipy.stats import qmc
 
 from domain.arrays import Array
+from domain.variation import VariedCase
 from domain.wheel_modes import dominant_modes, mode_starts
 
 Kind = Literal["uniform", "normal", "lognormal", "triangular"]
@@ -337,16 +338,11 @@ def summarise(found: Evaluations, samples: int, sensitivity: bool) -> SquealRisk
     )
 
 
-#: Inputs that are no field of a batch but the curve geometry the angle of attack is
-#: estimated from (domain.curving).
-CURVING_INPUTS = ("curve_radius", "wheelbase")
-
-
 @dataclass(frozen=True)
 class Input:
     """One uncertain input: a field of :class:`domain.batch.CaseBatch` (or one of
     :data:`CURVING_INPUTS`), its distribution, and whether its values are factors of the
-    case's own (``relative``)."""
+    case's own (``relative``); a :class:`domain.variation.Varied`."""
 
     field: str
     distribution: Distribution
@@ -354,44 +350,11 @@ class Input:
 
 
 @dataclass(frozen=True)
-class UncertainCase:
-    """A case whose ``inputs`` vary.
+class UncertainCase(VariedCase):
+    """A case whose ``inputs`` (:class:`Input`) vary, sampled from their distributions:
+    a :class:`domain.variation.VariedCase` whose rows of input values are the samples."""
 
-    ``base`` holds every field of the case as an array over its wheel modes (one entry for
-    a wheel of one mode; NaN where a defaulted field is absent, so that an absent mode angle
-    follows a sampled contact angle); ``curving`` is its (curve radius, wheelbase) where its
-    angle of attack is estimated from them.
-    """
-
-    base: Mapping[str, Array]
     inputs: Sequence[Input]
-    curving: tuple[float, float] | None = None
-
-    @property
-    def modes(self) -> int:
-        return int(next(iter(self.base.values())).shape[0])
-
-    def fields(self, x: Array) -> dict[str, Array]:
-        """The case's fields for each row of input values ``x``, flat over samples × modes
-        (the compiled loops' one-dimensional signature)."""
-        from domain.curving import kinematic_angle_of_attack
-
-        values: dict[str, Any] = {name: np.asarray(v)[None, :] for name, v in self.base.items()}
-        radius: Any = None if self.curving is None else self.curving[0]
-        wheelbase: Any = None if self.curving is None else self.curving[1]
-        for k, given in enumerate(self.inputs):
-            column = x[:, k][:, None]
-            if given.field == "curve_radius":
-                radius = radius * column if given.relative else column
-            elif given.field == "wheelbase":
-                wheelbase = wheelbase * column if given.relative else column
-            else:
-                own = values[given.field]
-                values[given.field] = own * column if given.relative else column
-        if any(i.field in CURVING_INPUTS for i in self.inputs):
-            values["angle_of_attack"] = kinematic_angle_of_attack(wheelbase, radius)
-        shape = (x.shape[0], self.modes)
-        return {k: np.broadcast_to(v, shape).ravel() for k, v in values.items()}
 
 
 def evaluate_cases(

@@ -10,7 +10,6 @@ import numpy as np
 from pydantic import ValidationError
 
 from domain.risk import (
-    CURVING_INPUTS,
     Distribution,
     Input,
     RiskDesign,
@@ -21,6 +20,7 @@ from domain.risk import (
     summarise,
     unit_design,
 )
+from domain.variation import CURVING_INPUTS
 from service import case_input
 from service.body_validation import readable
 from service.case_input import (
