@@ -46,7 +46,7 @@ def _labelled(codes: np.ndarray[Any, Any], labels: dict[int, str]) -> np.ndarray
     return found
 
 
-def _values(kind: str, values: Any, labels: dict[int, str] | None) -> tuple[Any, Any]:
+def column_values(kind: str, values: Any, labels: dict[int, str] | None) -> tuple[Any, Any]:
     """A field's values as an array polars takes, and its polars type."""
     a = np.asarray(values)
     if kind == "nullable":
@@ -131,7 +131,7 @@ def prediction_csv(
         found = (
             (np.zeros(0), _KINDS.get(sort, pl.String))
             if p is None
-            else _values(sort, get(p), labels)
+            else column_values(sort, get(p), labels)
         )
         arrays[field] = found
         columns.append(_series(field, found[0], found[1], case_of, size))

@@ -13,13 +13,23 @@ from service.jobs.leases import live
 from service.jobs.store import iso, job_store
 from service.openapi_spec import problem_responses
 from service.problems import ProblemError
-from service.routers import campaigns, mitigate, predict, presets, risk, simulate, stability
+from service.routers import (
+    campaigns,
+    mitigate,
+    predict,
+    presets,
+    risk,
+    simulate,
+    stability,
+    sweep,
+)
 from service.schemas import Readiness
 
 TAGS = [
     {"name": "predict", "description": "Analytical squeal prediction (Meehan 2020)."},
     {"name": "stability", "description": "Mode coupling regime and modal damping."},
     {"name": "risk", "description": "Squeal risk under uncertain inputs."},
+    {"name": "sweep", "description": "A case over one or two of its fields, as data or a plot."},
     {"name": "simulate", "description": "Nonlinear time-domain simulation jobs."},
     {"name": "campaigns", "description": "Many simulations submitted, followed and read as one."},
     {"name": "presets", "description": "Published parameter sets."},
@@ -47,6 +57,7 @@ def create_app() -> FastAPI:
     app.include_router(predict.router)
     app.include_router(stability.router)
     app.include_router(risk.router)
+    app.include_router(sweep.router)
     app.include_router(mitigate.router)
     app.include_router(simulate.router)
     app.include_router(campaigns.router)

@@ -21,6 +21,7 @@ from service.schemas import (
     RiskBatchRequest,
     RiskRequest,
     SimulationRequest,
+    SweepRequest,
 )
 
 
@@ -53,6 +54,27 @@ def _examples(model: type[BaseModel]) -> dict[str, Any]:
                     "simulation": {"duration": 1.0, "max_points": 200},
                 },
             }
+        }
+    if model is SweepRequest:
+        return {
+            "contact-angle": {
+                "summary": "Table 1 over the contact angle",
+                "value": {
+                    "case": {"preset": name},
+                    "axes": [{"field": "contact.angle", "start": 0.0, "stop": 0.3, "num": 31}],
+                },
+            },
+            "map": {
+                "summary": "Table 1 over the contact angle and the angle of attack",
+                "value": {
+                    "case": {"preset": name},
+                    "axes": [
+                        {"field": "contact.angle", "start": 0.0, "stop": 0.3, "num": 61},
+                        {"field": "operation.angle_of_attack", "values": [0.005, 0.01, 0.02]},
+                    ],
+                    "outputs": ["squeal", "spl", "regime"],
+                },
+            },
         }
     if model is SimulationRequest:
         return {
@@ -161,6 +183,7 @@ def install(app: FastAPI) -> None:
                 (RiskRequest, "validation"),
                 (RiskBatchRequest, "validation"),
                 (CampaignRequest, "validation"),
+                (SweepRequest, "validation"),
                 (Problem, "validation"),
             ],
             ref_template="#/components/schemas/{model}",

@@ -68,6 +68,9 @@ _UNPREDICTABLE = {
     ),
 }
 
+#: Why a case has no prediction, as a label (the problem's type), by Unpredictable code.
+UNPREDICTABLE_LABELS = {int(code): kind for code, (kind, _) in _UNPREDICTABLE.items()}
+
 
 def require_computed(
     result: SquealPrediction | StabilityAnalysis, prefix: str, wheels: WheelRows | None = None

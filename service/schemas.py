@@ -596,6 +596,146 @@ class RiskBatchRequest(RiskSettings):
     )
 
 
+#: Most grid points of a sweep (points × wheel modes: the rows evaluated).
+MAX_SWEEP_POINTS = 1_000_000
+#: Most values an axis may list (a longer axis is given by start, stop and num).
+MAX_AXIS_VALUES = 100_000
+
+#: The answers a sweep gives at every grid point: /predict's result fields (dotted as its
+#: CSV columns), /stability's (modes.0 and modes.1 the two coupled modes) and why a point
+#: has no answer.
+SWEEP_PREDICTION_OUTPUTS = (
+    "squeal",
+    "spl",
+    "velocity_amplitude",
+    "amplitude_source",
+    "velocity_amplitude_taylor",
+    "frequency",
+    "growth_rate",
+    "mode",
+    "closed_form.squeal",
+    "closed_form.growth_rate",
+    "regime",
+    "coupling_effect",
+    "modal_damping",
+    "creep.friction",
+    "creep.nominal_creepage",
+    "creep.slip_slope",
+    "creep.sliding_slope",
+    "creep.local_slope",
+    "scope.within_creep_model",
+    "scope.amplitude_status",
+    "scope.non_proportionality",
+    "scope.reverse_sliding_limit",
+    "scope.warnings",
+)
+SWEEP_STABILITY_OUTPUTS = (
+    "discriminant",
+    "coupling_factor",
+    "uncoupled_frequencies.wheel",
+    "uncoupled_frequencies.rail",
+    *(
+        f"modes.{k}.{name}"
+        for k in (0, 1)
+        for name in ("frequency", "growth_rate", "modal_damping", "effective_damping")
+    ),
+    *(f"exact.{k}.{name}" for k in (0, 1) for name in ("frequency", "growth_rate")),
+    *(f"operating_point.{k}.{name}" for k in (0, 1) for name in ("frequency", "growth_rate")),
+)
+SWEEP_OUTPUTS = (*SWEEP_PREDICTION_OUTPUTS, *SWEEP_STABILITY_OUTPUTS, "unpredictable")
+#: What a sweep answers unless ``outputs`` says.
+DEFAULT_SWEEP_OUTPUTS = (
+    "squeal",
+    "spl",
+    "velocity_amplitude",
+    "frequency",
+    "growth_rate",
+    "regime",
+    "modal_damping",
+    "unpredictable",
+)
+if TYPE_CHECKING:
+    SweepOutput: TypeAlias = str
+else:
+    SweepOutput = Literal[SWEEP_OUTPUTS]
+
+
+class SweepAxis(_Input):
+    """One axis of a sweep: a case field and its values, listed or spaced from start to
+    stop."""
+
+    field: str = Field(
+        max_length=200,
+        description="Dotted case field, as a CSV column: contact.angle, "
+        "operation.angle_of_attack, operation.curve_radius, rail.vertical.damping, "
+        "wheel.mode_angle, creep.static_friction, … (every number of the case; the curve "
+        "geometry where the case gives it).",
+    )
+    values: list[float] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=MAX_AXIS_VALUES,
+        description=f"The values, in the field's unit (a factor where relative), at most "
+        f"{MAX_AXIS_VALUES:,}; or start, stop and num instead.",
+    )
+    start: float | None = Field(default=None, description="First value, in the field's unit.")
+    stop: float | None = Field(default=None, description="Last value, in the field's unit.")
+    num: WholeNumber | None = Field(
+        default=None, ge=1, le=MAX_SWEEP_POINTS, description="Values from start to stop."
+    )
+    scale: Literal["linear", "log"] = Field(
+        default="linear",
+        description="Spacing from start to stop: linear, or log (equal ratios; start and stop "
+        "of one sign, neither 0).",
+    )
+    relative: bool = Field(
+        default=False,
+        description="The values are factors of the case's own value (of each wheel mode's, "
+        "for a wheel of several modes).",
+    )
+
+    @model_validator(mode="after")
+    def _one_form(self) -> SweepAxis:
+        spaced = (self.start, self.stop, self.num)
+        if self.values is not None:
+            if any(v is not None for v in spaced):
+                raise ValueError("give values, or start, stop and num, not both")
+            if not all(math.isfinite(v) for v in self.values):
+                raise ValueError("values must be finite numbers")
+            return self
+        if any(v is None for v in spaced):
+            raise ValueError("give values, or all of start, stop and num")
+        assert self.start is not None and self.stop is not None
+        if not (math.isfinite(self.start) and math.isfinite(self.stop)):
+            raise ValueError("start and stop must be finite numbers")
+        if self.scale == "log" and not self.start * self.stop > 0:
+            raise ValueError("a log scale needs start and stop of one sign, neither 0")
+        return self
+
+
+class SweepRequest(_Input):
+    """A case, one or two axes of its fields, and the answers wanted at every grid point."""
+
+    case: Case = Field(description="The case held fixed but for the axes' fields.")
+    axes: list[SweepAxis] = Field(
+        min_length=1,
+        max_length=2,
+        description=f"One axis (a line) or two (a map, the first axis the rows); grid "
+        f"points × wheel modes at most {MAX_SWEEP_POINTS:,}.",
+    )
+    outputs: list[SweepOutput] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=len(SWEEP_OUTPUTS),
+        description="The answers at every grid point (default: "
+        + ", ".join(DEFAULT_SWEEP_OUTPUTS)
+        + "). /predict's fields, dotted; /stability's: modes.0 and modes.1 are the two "
+        "coupled modes (closed form), exact.k the exact eigenvalues, operating_point.k the "
+        "exponents at the operating point; unpredictable: why a point has no answer (null "
+        "where it has one).",
+    )
+
+
 # ---------------------------------------------------------------- responses
 
 
@@ -1243,6 +1383,21 @@ class CampaignResults(_Output):
     results: list[CampaignResult] = Field(description="A row per case, in the order given.")
 
 
+class SweptAxis(_Output):
+    field: str = Field(description="The dotted case field.")
+    values: list[float] = Field(description="Its values along the axis (factors where relative).")
+    relative: bool = Field(description="The values are factors of the case's own.")
+    unit: str = Field(description="The field's unit (- for a factor or a pure number).")
+
+
+class SweepResponse(_Output):
+    axes: list[SweptAxis]
+    results: dict[str, list[Any]] = Field(
+        description="Each output over the grid: nested arrays of the grid's shape (a list "
+        "along the first axis, of lists along the second); null where a point has no value."
+    )
+
+
 # ---------------------------------------------------------------- quantities
 
 
@@ -1276,6 +1431,26 @@ def _quantities(
 BOUNDS: dict[str, dict[str, float]] = {}
 #: Unit and allowed interval of every physical number of a case or a simulation request.
 QUANTITIES: dict[str, tuple[str, str]] = _quantities(SimulationRequest, "", BOUNDS)
+
+
+def _names(model: type[BaseModel], prefix: str = "") -> dict[str, str]:
+    """The name of every physical number of a body (its description up to the unit), by
+    dotted path: what a plot's axis calls it."""
+    found: dict[str, str] = {}
+    for name, info in model.model_fields.items():
+        path = f"{prefix}{name}"
+        for sub in (info.annotation, *getattr(info.annotation, "__args__", ())):
+            if isinstance(sub, type) and issubclass(sub, BaseModel):
+                found.update(_names(sub, f"{path}."))
+        extra = info.json_schema_extra
+        if isinstance(extra, dict) and "unit" in extra and info.description:
+            found[path] = info.description.split(" [", 1)[0]
+    return found
+
+
+#: The name of every physical number of a case or a simulation request (``Contact angle
+#: θ_c``), by dotted path.
+QUANTITY_NAMES: dict[str, str] = _names(SimulationRequest)
 #: A target SPL (/mitigate's query) [dB]: its range, and its unit in the 422 of a value outside.
 TARGET_SPL_RANGE = (0.0, 200.0)
 QUANTITIES["query.target_spl"] = ("dB", f"[{TARGET_SPL_RANGE[0]:g}, {TARGET_SPL_RANGE[1]:g}]")

@@ -5,9 +5,11 @@ from __future__ import annotations
 import os
 import signal
 import socket
+import struct
 import subprocess
 import sys
 import time
+import xml.etree.ElementTree as ET
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -181,6 +183,21 @@ def test_submit_poll_result(server: Server) -> None:
         assert listed["total"] == 1 and listed["jobs"][0]["id"] == job["id"]
         assert "result" not in listed["jobs"][0]
         assert c.get("/simulate/nope").status_code == 404
+        # Its plot: an SVG (the default) naming the job, its case and its axes; a PNG.
+        plot = c.get(f"/simulate/{job['id']}/plot")
+        assert plot.status_code == 200 and plot.headers["content-type"] == "image/svg+xml"
+        ns = "{http://www.w3.org/2000/svg}"
+        texts = ["".join(t.itertext()) for t in ET.fromstring(plot.content).iter(f"{ns}text")]
+        title = next(t for t in texts if t.startswith(f"job {job['id'][:8]}, case curve-9"))
+        assert "analytical" in title and "dB" in title
+        for label in ("Wheel velocity ẏ_w [m/s]", "Creepage ξ [-]", "Time t [s]"):
+            assert label in texts
+        assert "Friction coefficient μ [-]" in texts and "analytical amplitude (23)" in texts
+        png = c.get(f"/simulate/{job['id']}/plot", headers={"accept": "image/png"})
+        assert png.content[:8] == b"\x89PNG\r\n\x1a\n"
+        assert struct.unpack(">II", png.content[16:24])[0] == 800
+        refused = c.get(f"/simulate/{job['id']}/plot", headers={"accept": "text/csv"})
+        assert refused.status_code == 406 and "image/svg+xml" in refused.json()["detail"]
 
 
 def test_cancel_running_and_queued(server: Server) -> None:

@@ -204,3 +204,16 @@ async def test_a_job_whose_worker_died_is_queued_again_until_its_attempts_run_ou
     assert shown["status"] == "failed" and shown["attempts"] == 3
     assert (shown["error"]["code"], shown["error"]["status"]) == ("worker_lost", 500)
     store.stopped(alive.id, f"{host}/{os.getpid()}")
+
+
+async def test_the_plot_of_a_job_without_a_result_is_409(client: httpx.AsyncClient) -> None:
+    # In process no worker runs: the job stays queued.
+    r = await client.post(
+        "/simulate",
+        content=json.dumps({"preset": "meehan2020", "simulation": {"duration": 0.1}}),
+        headers={"content-type": "application/json"},
+    )
+    assert r.status_code == 202, r.text
+    plot = await client.get(f"/simulate/{r.json()['id']}/plot")
+    assert plot.status_code == 409 and "queued" in plot.json()["detail"]
+    assert (await client.get("/simulate/0123/plot")).status_code == 404

@@ -28,6 +28,8 @@ from service.jobs.store import (
     purge_now_and_then,
 )
 from service.openapi_spec import problem_responses, request_body
+from service.plots.rendering import PNG, SVG, image_type, render
+from service.plots.simulation_plot import job_plot
 from service.problems import ProblemError
 from service.schemas import History, JobList, JobSummary, SimulationRequest
 from service.schemas import Job as JobModel
@@ -275,6 +277,39 @@ async def get_history(job_id: str, request: Request) -> Any:
     if wants(request, JSON) != CSV:
         return history
     return Response(_history_csv(history), media_type=CSV)
+
+
+@router.get(
+    "/{job_id}/plot",
+    operation_id="get_simulation_plot",
+    response_class=Response,
+    responses={
+        **problem_responses(404, 406, 409),
+        200: {
+            "description": "The plot",
+            "content": {
+                SVG: {"schema": {"type": "string"}},
+                PNG: {"schema": {"type": "string", "format": "binary"}},
+            },
+        },
+    },
+)
+async def get_plot(job_id: str, request: Request) -> Response:
+    """The plot of a succeeded job (``Accept: image/svg+xml``, the default, or
+    ``image/png``): the wheel velocity with its envelope beside the analytical amplitude (23)
+    and growth, the creepage against time, and the operating loop on the creep curve."""
+    accept = request.headers.get("accept", "")
+    media = image_type(request) or (SVG if accept in ("", "*/*", "image/*") else None)
+    if media is None:
+        raise ProblemError(406, f"Accept {accept!r}: the plot is {SVG} or {PNG}.")
+    job = await run_in_threadpool(_get, job_id, _owner(request))
+    if job.result is None:
+        raise ProblemError(409, f"Job {job_id} has no result ({job.status.value}).")
+
+    def draw() -> bytes:
+        return render(job_plot(job), media)
+
+    return Response(await run_in_threadpool(draw), media_type=media)
 
 
 def _history_csv(history: History) -> bytes:
