@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 HOST   ?= 127.0.0.1
 PORT   ?= 8000
 
-.PHONY: serve test test-fast lint typecheck unit bench openapi clean
+.PHONY: serve test test-fast lint typecheck unit bench openapi browser clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -51,6 +51,14 @@ bench: $(VENV)/.test
 
 openapi: $(VENV)/.runtime
 	$(BIN)/python -m service.export_openapi > openapi/openapi.json
+
+# Debian's Chromium and its driver, for tests/test_explorer_browser.py (Selenium drives them;
+# Selenium Manager never downloads a browser): installed only where either is missing.
+browser:
+	@if [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ]; then \
+		apt-get update -qq && \
+		DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver; \
+	fi
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis

@@ -1,9 +1,9 @@
 """Optional API keys (``SQUEAL_API_KEYS``): who may call, and whose jobs a caller sees.
 
 Without keys the service is open, as a tool on one engineer's machine. With keys, every
-endpoint but the liveness and readiness probes needs one, as ``Authorization: Bearer <key>``
-or ``X-API-Key: <key>``; the caller's identity is a digest of its key, so that a job records
-its owner without storing the key.
+endpoint but the liveness and readiness probes and the explorer's static page needs one, as
+``Authorization: Bearer <key>`` or ``X-API-Key: <key>``; the caller's identity is a digest of
+its key, so that a job records its owner without storing the key.
 """
 
 from __future__ import annotations
@@ -17,8 +17,11 @@ from starlette.types import ASGIApp, Receive, Scope, Send
 from service.problems import ProblemError
 from service.settings import get_settings
 
-#: Paths open to anyone: the probes a load balancer or orchestrator calls.
-OPEN_PATHS = frozenset({"/health", "/ready"})
+#: Paths open to anyone: the probes a load balancer or orchestrator calls, and the explorer's
+#: page and assets (static files holding no data: the page asks for a key where one is needed).
+OPEN_PATHS = frozenset(
+    {"/health", "/ready", "/", "/explorer/explorer.js", "/explorer/explorer.css"}
+)
 
 
 def _digest(key: bytes) -> bytes:

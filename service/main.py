@@ -15,6 +15,7 @@ from service.openapi_spec import problem_responses
 from service.problems import ProblemError
 from service.routers import (
     campaigns,
+    explorer,
     mitigate,
     predict,
     presets,
@@ -62,6 +63,7 @@ def create_app() -> FastAPI:
     app.include_router(simulate.router)
     app.include_router(campaigns.router)
     app.include_router(presets.router)
+    app.include_router(explorer.router)
 
     @app.get("/health", tags=["meta"], operation_id="health")
     async def health() -> dict[str, str]:
