@@ -654,88 +654,6 @@ DEFAULT_SWEEP_OUTPUTS = (
     "modal_damping",
     "unpredictable",
 )
-if TYPE_CHECKING:
-    SweepOutput: TypeAlias = str
-else:
-    SweepOutput = Literal[SWEEP_OUTPUTS]
-
-
-class SweepAxis(_Input):
-    """One axis of a sweep: a case field and its values, listed or spaced from start to
-    stop."""
-
-    field: str = Field(
-        max_length=200,
-        description="Dotted case field, as a CSV column: contact.angle, "
-        "operation.angle_of_attack, operation.curve_radius, rail.vertical.damping, "
-        "wheel.mode_angle, creep.static_friction, … (every number of the case; the curve "
-        "geometry where the case gives it).",
-    )
-    values: list[float] | None = Field(
-        default=None,
-        min_length=1,
-        max_length=MAX_AXIS_VALUES,
-        description=f"The values, in the field's unit (a factor where relative), at most "
-        f"{MAX_AXIS_VALUES:,}; or start, stop and num instead.",
-    )
-    start: float | None = Field(default=None, description="First value, in the field's unit.")
-    stop: float | None = Field(default=None, description="Last value, in the field's unit.")
-    num: WholeNumber | None = Field(
-        default=None, ge=1, le=MAX_SWEEP_POINTS, description="Values from start to stop."
-    )
-    scale: Literal["linear", "log"] = Field(
-        default="linear",
-        description="Spacing from start to stop: linear, or log (equal ratios; start and stop "
-        "of one sign, neither 0).",
-    )
-    relative: bool = Field(
-        default=False,
-        description="The values are factors of the case's own value (of each wheel mode's, "
-        "for a wheel of several modes).",
-    )
-
-    @model_validator(mode="after")
-    def _one_form(self) -> SweepAxis:
-        spaced = (self.start, self.stop, self.num)
-        if self.values is not None:
-            if any(v is not None for v in spaced):
-                raise ValueError("give values, or start, stop and num, not both")
-            if not all(math.isfinite(v) for v in self.values):
-                raise ValueError("values must be finite numbers")
-            return self
-        if any(v is None for v in spaced):
-            raise ValueError("give values, or all of start, stop and num")
-        assert self.start is not None and self.stop is not None
-        if not (math.isfinite(self.start) and math.isfinite(self.stop)):
-            raise ValueError("start and stop must be finite numbers")
-        if self.scale == "log" and not self.start * self.stop > 0:
-            raise ValueError("a log scale needs start and stop of one sign, neither 0")
-        return self
-
-
-class SweepRequest(_Input):
-    """A case, one or two axes of its fields, and the answers wanted at every grid point."""
-
-    case: Case = Field(description="The case held fixed but for the axes' fields.")
-    axes: list[SweepAxis] = Field(
-        min_length=1,
-        max_length=2,
-        description=f"One axis (a line) or two (a map, the first axis the rows); grid "
-        f"points × wheel modes at most {MAX_SWEEP_POINTS:,}.",
-    )
-    outputs: list[SweepOutput] | None = Field(
-        default=None,
-        min_length=1,
-        max_length=len(SWEEP_OUTPUTS),
-        description="The answers at every grid point (default: "
-        + ", ".join(DEFAULT_SWEEP_OUTPUTS)
-        + "). /predict's fields, dotted; /stability's: modes.0 and modes.1 are the two "
-        "coupled modes (closed form), exact.k the exact eigenvalues, operating_point.k the "
-        "exponents at the operating point; unpredictable: why a point has no answer (null "
-        "where it has one).",
-    )
-
-
 # ---------------------------------------------------------------- responses
 
 
@@ -1462,3 +1380,135 @@ def valid_range(path: str) -> tuple[float, float]:
     low = math.nextafter(b["gt"], math.inf) if "gt" in b else b.get("ge", -math.inf)
     high = math.nextafter(b["lt"], -math.inf) if "lt" in b else b.get("le", math.inf)
     return low, high
+
+
+def _sweepable(model: type[BaseModel], prefix: str = "") -> list[str]:
+    """The numbers of a case a sweep may vary: every physical number but a wheel mode's own
+    (a list's) and the rail in the contact direction, which stands for both of its forms."""
+    found: list[str] = []
+    for name, info in model.model_fields.items():
+        path = f"{prefix}{name}"
+        for sub in (info.annotation, *getattr(info.annotation, "__args__", ())):
+            if isinstance(sub, type) and issubclass(sub, BaseModel):
+                found += _sweepable(sub, f"{path}.")
+        extra = info.json_schema_extra
+        flat = path in {f"rail.{k}" for k in _FLAT_RAIL}
+        if isinstance(extra, dict) and "unit" in extra and not flat:
+            found.append(path)
+    return found
+
+
+#: The case fields a sweep's axis may name (dotted).
+SWEEP_FIELDS = tuple(_sweepable(Case))
+if TYPE_CHECKING:
+    SweepField: TypeAlias = str
+else:
+    SweepField = Literal[SWEEP_FIELDS]
+
+_NULL = {"type": "null"}
+#: An axis gives its values or start, stop and num (SweepAxis._one_form) in JSON Schema.
+_ONE_AXIS_FORM: dict[str, Any] = {
+    "oneOf": [
+        {
+            "required": ["values"],
+            "properties": {
+                "values": {"type": "array"},
+                "start": _NULL,
+                "stop": _NULL,
+                "num": _NULL,
+            },
+        },
+        {
+            "required": ["start", "stop", "num"],
+            "properties": {
+                "values": _NULL,
+                "start": _NUMBER,
+                "stop": _NUMBER,
+                "num": {"type": "integer"},
+            },
+        },
+    ]
+}
+
+
+if TYPE_CHECKING:
+    SweepOutput: TypeAlias = str
+else:
+    SweepOutput = Literal[SWEEP_OUTPUTS]
+
+
+class SweepAxis(_Input):
+    """One axis of a sweep: a case field and its values, listed or spaced from start to
+    stop."""
+
+    model_config = ConfigDict(json_schema_extra=_ONE_AXIS_FORM)
+
+    field: SweepField = Field(
+        description="Dotted case field, as a CSV column: contact.angle, "
+        "operation.angle_of_attack, operation.curve_radius, rail.vertical.damping, "
+        "wheel.mode_angle, creep.static_friction, … (every number of the case; the curve "
+        "geometry where the case gives it).",
+    )
+    values: list[float] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=MAX_AXIS_VALUES,
+        description=f"The values, in the field's unit (a factor where relative), at most "
+        f"{MAX_AXIS_VALUES:,}; or start, stop and num instead.",
+    )
+    start: float | None = Field(default=None, description="First value, in the field's unit.")
+    stop: float | None = Field(default=None, description="Last value, in the field's unit.")
+    num: WholeNumber | None = Field(
+        default=None, ge=1, le=MAX_SWEEP_POINTS, description="Values from start to stop."
+    )
+    scale: Literal["linear", "log"] = Field(
+        default="linear",
+        description="Spacing from start to stop: linear, or log (equal ratios; start and stop "
+        "of one sign, neither 0).",
+    )
+    relative: bool = Field(
+        default=False,
+        description="The values are factors of the case's own value (of each wheel mode's, "
+        "for a wheel of several modes).",
+    )
+
+    @model_validator(mode="after")
+    def _one_form(self) -> SweepAxis:
+        spaced = (self.start, self.stop, self.num)
+        if self.values is not None:
+            if any(v is not None for v in spaced):
+                raise ValueError("give values, or start, stop and num, not both")
+            if not all(math.isfinite(v) for v in self.values):
+                raise ValueError("values must be finite numbers")
+            return self
+        if any(v is None for v in spaced):
+            raise ValueError("give values, or all of start, stop and num")
+        assert self.start is not None and self.stop is not None
+        if not (math.isfinite(self.start) and math.isfinite(self.stop)):
+            raise ValueError("start and stop must be finite numbers")
+        if self.scale == "log" and not self.start * self.stop > 0:
+            raise ValueError("a log scale needs start and stop of one sign, neither 0")
+        return self
+
+
+class SweepRequest(_Input):
+    """A case, one or two axes of its fields, and the answers wanted at every grid point."""
+
+    case: Case = Field(description="The case held fixed but for the axes' fields.")
+    axes: list[SweepAxis] = Field(
+        min_length=1,
+        max_length=2,
+        description=f"One axis (a line) or two (a map, the first axis the rows); grid "
+        f"points × wheel modes at most {MAX_SWEEP_POINTS:,}.",
+    )
+    outputs: list[SweepOutput] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=len(SWEEP_OUTPUTS),
+        description="The answers at every grid point (default: "
+        + ", ".join(DEFAULT_SWEEP_OUTPUTS)
+        + "). /predict's fields, dotted; /stability's: modes.0 and modes.1 are the two "
+        "coupled modes (closed form), exact.k the exact eigenvalues, operating_point.k the "
+        "exponents at the operating point; unpredictable: why a point has no answer (null "
+        "where it has one).",
+    )

@@ -37,15 +37,18 @@ from service.schemas import (
     MAX_SWEEP_POINTS,
     QUANTITIES,
     SINGLE_MODE_FIELDS,
+    SWEEP_FIELDS,
     Case,
     SweepAxis,
     SweepRequest,
     valid_range,
 )
 
-#: The fields a sweep may vary: every number of the domain's case, and the curve geometry
-#: where the case gives it.
+#: The fields a sweep may vary (the schema's SWEEP_FIELDS): every number of the domain's
+#: case, and the curve geometry where the case gives it.
 SWEEPABLE = tuple(p for p in DOMAIN_LEAVES if p not in LABEL_LEAVES) + CURVING
+if set(SWEEPABLE) != set(SWEEP_FIELDS):
+    raise ImportError("the sweep schema's fields and the case's numbers disagree")
 #: The fields each wheel mode has its own value of (its single-mode fields, its rail).
 _PER_MODE = frozenset(
     (*(f"wheel.{k}" for k in SINGLE_MODE_FIELDS), *(p for p in DOMAIN_LEAVES if p[:5] == "rail."))
@@ -120,9 +123,6 @@ def _merged(case: Case, axes: list[SweepAxis], values: list[Array]) -> case_inpu
 
 def _check_field(k: int, axis: SweepAxis, axes: list[SweepAxis], several: bool) -> None:
     where = f"axes.{k}.field"
-    if axis.field not in SWEEPABLE:
-        shown = axis.field if len(axis.field) <= 64 else axis.field[:64] + "…"
-        raise _problem(where, f"{shown!r} is not a number of the case (dotted, as contact.angle)")
     if any(a.field == axis.field for a in axes[:k]):
         raise _problem(where, f"{axis.field} is swept by axes.{k - 1} already")
     if several and axis.field in _PER_MODE and not axis.relative:

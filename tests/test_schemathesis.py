@@ -27,6 +27,7 @@ CASE_OPERATIONS = (
     "POST /mitigate/batch",
     "POST /simulate",
     "POST /campaigns",
+    "POST /sweep",
 )
 #: (operation, check, why): the refusals a schema cannot rule out, justified in the README.
 JUSTIFIED = (
@@ -88,6 +89,10 @@ JUSTIFIED = (
         (operation, "ST202", re.compile(r"uncertainty\.|too many evaluations"))
         for operation in ("POST /risk", "POST /risk/batch")
     ),
+    # A sweep's axes relate to each other and to the case: each value within its field's
+    # range (times the case's own, where relative), a log scale's ends of one sign, the
+    # curve geometry where the case gives it, at most a million points over both axes.
+    ("POST /sweep", "ST202", re.compile(r'"field":"axes(\.\d+(\.\w+(/\w+)?)?)?"')),
     # DELETE /simulate/{id} cancels a job; the job stays, cancelled, until it expires.
     ("Stateful tests", "ST301", re.compile(r"DELETE /simulate/")),
 )

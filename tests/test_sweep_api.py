@@ -336,7 +336,7 @@ def test_plots_drawn_at_once_in_threads_are_those_drawn_alone() -> None:
         (
             [{"field": "contact.anglee", "values": [0.1]}],
             "axes.0.field",
-            ["not a number of the case"],
+            ["'contact.angle'", "'operation.curve_radius'"],
         ),
         (
             [{"field": "contact.angle", "values": [0.1, 2.0]}],
