@@ -162,7 +162,8 @@ def _level_map(answer: SweepAnswer) -> Figure:
     figure.colorbar(mesh, ax=ax, label="SPL [dB] (blank: no squeal)")
     handles: list[Artist] = []
     growth = out["growth_rate"].astype(float)
-    if min(x.size, y.size) > 1 and np.nanmin(growth) < 0 < np.nanmax(growth):
+    finite = growth[np.isfinite(growth)]
+    if min(x.size, y.size) > 1 and finite.size and finite.min() < 0 < finite.max():
         ax.contour(x, y, growth, levels=[0.0], colors="k", linewidths=1.8)
         handles.append(Line2D([], [], color="k", lw=1.8, label="squeal boundary (Re s = 0)"))
     unlevelled = out["squeal"].astype(bool) & spl.mask
