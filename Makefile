@@ -62,3 +62,8 @@ browser:
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis
+
+# The paper's Figs 3-10 regenerated from the domain into docs/figures (tools/paper_figures.py).
+.PHONY: figures
+figures: $(VENV)/.runtime
+	$(BIN)/python -m tools.paper_figures --out docs/figures
