@@ -107,7 +107,7 @@ class Swept(Generic[Result]):
     unpredictable_code : numpy.ndarray of int8
         :class:`domain.prediction.Unpredictable` of each grid point, of the grid's shape: a
         point has no answer where any of its wheel modes has none (as /predict refuses such
-        a case), and gives the largest code among its modes.
+        a case), and gives the code of the first such mode.
     """
 
     result: Result
@@ -122,6 +122,13 @@ class Swept(Generic[Result]):
         taken = flat.reshape(-1, *flat.shape[1:])[self.dominant]
         found: Array = taken.reshape(self.shape + flat.shape[1:])
         return found
+
+    def dominant_mode(self) -> NDArray[np.intp]:
+        """Each grid point's dominant wheel mode, its index among the case's modes (0 …),
+        of the grid's shape."""
+        modes = self.result.unpredictable_code.size // self.dominant.size
+        index: NDArray[np.intp] = self.dominant % modes
+        return index.reshape(self.shape)
 
     def computed(self) -> NDArray[np.bool_]:
         """Grid points with an answer."""
@@ -152,7 +159,9 @@ def _swept(
         worst = codes.ravel()
     else:
         dominant = dominant_modes(growth_rate.ravel(), np.full(grid.size, modes))
-        worst = codes.reshape(grid.size, modes).max(axis=1)
+        per_mode = codes.reshape(grid.size, modes)
+        first = np.argmax(per_mode != Unpredictable.NONE, axis=1)  # as /predict names it
+        worst = np.take_along_axis(per_mode, first[:, None], axis=1)[:, 0]
     return Swept(result, grid.shape, dominant, worst.astype(np.int8).reshape(grid.shape))
 
 

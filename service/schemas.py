@@ -598,6 +598,8 @@ class RiskBatchRequest(RiskSettings):
 
 #: Most grid points of a sweep (points × wheel modes: the rows evaluated).
 MAX_SWEEP_POINTS = 1_000_000
+#: Most values a sweep answers (grid points × outputs): its answer's size and memory.
+MAX_SWEEP_VALUES = 12_000_000
 #: Most values an axis may list (a longer axis is given by start, stop and num).
 MAX_AXIS_VALUES = 100_000
 
@@ -642,7 +644,12 @@ SWEEP_STABILITY_OUTPUTS = (
     *(f"exact.{k}.{name}" for k in (0, 1) for name in ("frequency", "growth_rate")),
     *(f"operating_point.{k}.{name}" for k in (0, 1) for name in ("frequency", "growth_rate")),
 )
-SWEEP_OUTPUTS = (*SWEEP_PREDICTION_OUTPUTS, *SWEEP_STABILITY_OUTPUTS, "unpredictable")
+SWEEP_OUTPUTS = (
+    *SWEEP_PREDICTION_OUTPUTS,
+    *SWEEP_STABILITY_OUTPUTS,
+    "wheel_mode",
+    "unpredictable",
+)
 #: What a sweep answers unless ``outputs`` says.
 DEFAULT_SWEEP_OUTPUTS = (
     "squeal",
@@ -1424,7 +1431,8 @@ _ONE_AXIS_FORM: dict[str, Any] = {
                 "values": _NULL,
                 "start": _NUMBER,
                 "stop": _NUMBER,
-                "num": {"type": "integer"},
+                # The bounds again: a generator reading the branch alone keeps them.
+                "num": {"type": "integer", "minimum": 1, "maximum": MAX_SWEEP_POINTS},
             },
         },
     ]
@@ -1464,7 +1472,8 @@ class SweepAxis(_Input):
     scale: Literal["linear", "log"] = Field(
         default="linear",
         description="Spacing from start to stop: linear, or log (equal ratios; start and stop "
-        "of one sign, neither 0).",
+        "of one sign, neither 0); the plot's axis scale either way (listed values of one sign, "
+        "none 0, for log). num 1 gives start alone.",
     )
     relative: bool = Field(
         default=False,
@@ -1480,6 +1489,10 @@ class SweepAxis(_Input):
                 raise ValueError("give values, or start, stop and num, not both")
             if not all(math.isfinite(v) for v in self.values):
                 raise ValueError("values must be finite numbers")
+            if self.scale == "log" and not (
+                all(v > 0 for v in self.values) or all(v < 0 for v in self.values)
+            ):
+                raise ValueError("a log scale needs values of one sign, none 0")
             return self
         if any(v is None for v in spaced):
             raise ValueError("give values, or all of start, stop and num")
@@ -1509,6 +1522,7 @@ class SweepRequest(_Input):
         + ", ".join(DEFAULT_SWEEP_OUTPUTS)
         + "). /predict's fields, dotted; /stability's: modes.0 and modes.1 are the two "
         "coupled modes (closed form), exact.k the exact eigenvalues, operating_point.k the "
-        "exponents at the operating point; unpredictable: why a point has no answer (null "
+        "exponents at the operating point; wheel_mode: the dominant mode's place in wheel.modes "
+        "(1-based; null without wheel.modes); unpredictable: why a point has no answer (null "
         "where it has one).",
     )

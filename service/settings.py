@@ -28,6 +28,15 @@ class Settings(BaseSettings):
     host: str = Field(default="127.0.0.1", description="Address `squeal serve` binds.")
     port: int = Field(default=8000, ge=0, le=65535, description="Port `squeal serve` binds.")
     max_batch_cases: int = Field(default=10_000, ge=1, description="Cases per batch request.")
+    max_sweep_rows_in_flight: int = Field(
+        default=2_000_000,
+        ge=1_000_000,
+        description="Sweep cases (grid points × wheel modes) evaluated at once by one replica; "
+        "a sweep waits for room (at least one of the largest, 1,000,000, fits).",
+    )
+    sweep_wait: float = _duration(
+        30.0, 3600, "Longest a sweep waits for room before it is answered 503 with Retry-After"
+    )
     max_body_bytes: int = Field(
         default=32 * 1024 * 1024, ge=1024, description="Largest accepted request body [bytes]."
     )

@@ -1,14 +1,14 @@
-"""The answer of a sweep: each output over the grid, from the domain's swept results
-(:mod:`domain.sweep`), as JSON nested arrays of the grid's shape or as long CSV.
+"""A sweep evaluated and answered: the domain's swept results (:mod:`domain.sweep`), each
+output over the grid, as JSON nested arrays of the grid's shape or as long CSV.
 
-Formatting only: /predict's fields come from :data:`service.responses.FIELD_SOURCES`, the one
-mapping from the domain's prediction to the answer's fields; /stability's from
-:data:`STABILITY_SOURCES` below, the arrays its answer reads.
+Every number is the domain's: /predict's fields come from
+:data:`service.responses.FIELD_SOURCES`, the one mapping from the domain's prediction to the
+answer's fields; /stability's from :data:`STABILITY_SOURCES` below, the arrays its answer
+reads.
 """
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from operator import attrgetter
@@ -66,10 +66,6 @@ STABILITY_SOURCES = _stability_sources()
 if set(STABILITY_SOURCES) != set(SWEEP_STABILITY_OUTPUTS):
     raise ImportError("the sweep's stability outputs and their sources disagree")
 
-#: Big sweeps one at a time: a million points hold about a gigabyte while they are made.
-_BIG = threading.Semaphore(1)
-_BIG_POINTS = 100_000
-
 
 @dataclass(frozen=True)
 class SweepAnswer:
@@ -97,19 +93,23 @@ class SweepAnswer:
         outputs (scope.warnings as ';'-joined codes)."""
         grid = self.sweep.grid
         points = grid.points()
+        # A relative axis holds factors, not the field's values: its column says so.
         columns = [
-            pl.Series(a.field, points[:, k], dtype=pl.Float64)
+            pl.Series(f"{a.field}.factor" if a.relative else a.field, points[:, k], pl.Float64)
             for k, a in enumerate(self.sweep.axes)
         ]
         for name, values in self.outputs.items():
             flat = values.reshape(-1)
-            if self.kinds[name] == "flags":
-                spelled = [None if v is None else ";".join(v) for v in flat.tolist()]
+            kind = self.kinds[name]
+            if kind == "flags":
+                spelled = [";".join(v) if v else None for v in flat.tolist()]
                 columns.append(pl.Series(name, spelled, dtype=pl.String))
+            elif kind in ("bool", "int"):
+                typed = pl.Boolean if kind == "bool" else pl.Int64
+                values_or_none = flat.tolist() if flat.dtype == object else flat
+                columns.append(pl.Series(name, values_or_none, dtype=typed))
             elif values.dtype == object:
                 columns.append(pl.Series(name, flat.tolist(), dtype=pl.String))
-            elif values.dtype == bool:
-                columns.append(pl.Series(name, flat, dtype=pl.Boolean))
             else:
                 columns.append(pl.Series(name, flat, dtype=pl.Float64, nan_to_null=True))
         frame = pl.DataFrame(columns)
@@ -121,14 +121,15 @@ def _grid_values(kind: str, values: Any, labels: dict[int, str] | None, done: An
     found: np.ndarray[Any, Any]
     if kind == "flags":
         spelled, _ = column_values(kind, values, None)  # ';'-joined codes, as the CSV answer
-        codes = [None if s is None else s.split(";") for s in spelled.reshape(-1).tolist()]
+        # An answered point without warnings has none ([]), as /predict answers it.
+        codes = [[] if s is None else s.split(";") for s in spelled.reshape(-1).tolist()]
         listed = np.empty(len(codes), dtype=object)
         listed[:] = codes
         found = listed.reshape(values.shape)
     elif kind == "label":
         found, _ = column_values(kind, values, labels)
-    elif kind == "bool":
-        found = values.astype(bool)
+    elif kind in ("bool", "int"):
+        found = values.astype(bool if kind == "bool" else np.int64)
         if not done.all():
             found = found.astype(object)
     else:
@@ -144,38 +145,40 @@ def answer(sweep: Sweep) -> SweepAnswer:
     """Evaluate a sweep: the prediction where an output of /predict is asked for, the
     stability analysis where one of /stability is, each as one call over the grid."""
     wanted = sweep.outputs
-    big = sweep.grid.rows >= _BIG_POINTS
-    if big:
-        _BIG.acquire()
-    try:
-        predicted: Swept[SquealPrediction] | None = None
-        analysed: Swept[StabilityAnalysis] | None = None
-        if any(n in FIELD_SOURCES for n in wanted) or wanted == ("unpredictable",):
-            predicted = predict_sweep(sweep.grid)
-        if any(n in STABILITY_SOURCES for n in wanted):
-            analysed = analyse_sweep(sweep.grid)
-        first = predicted if predicted is not None else analysed
-        assert first is not None
-        done = first.computed()
-        outputs: dict[str, np.ndarray[Any, Any]] = {}
-        kinds: dict[str, str] = {}
-        for name in wanted:
-            if name == "unpredictable":
-                found, _ = column_values("label", first.unpredictable_code, UNPREDICTABLE_LABELS)
-                outputs[name], kinds[name] = found, "label"
-                continue
-            if name in FIELD_SOURCES:
-                assert predicted is not None
-                kind, of, labels_of = FIELD_SOURCES[name]
-                values = predicted.values(of)
-            else:
-                assert analysed is not None
-                kind, stab = STABILITY_SOURCES[name]
-                labels_of = None
-                values = analysed.values(stab)
-            outputs[name] = _grid_values(kind, values, labels_of, done)
-            kinds[name] = kind
-        return SweepAnswer(sweep, outputs, kinds)
-    finally:
-        if big:
-            _BIG.release()
+    predicted: Swept[SquealPrediction] | None = None
+    analysed: Swept[StabilityAnalysis] | None = None
+    # The prediction where a field of /predict is asked for, or nothing of /stability.
+    if any(n in FIELD_SOURCES for n in wanted) or not any(n in STABILITY_SOURCES for n in wanted):
+        predicted = predict_sweep(sweep.grid)
+    if any(n in STABILITY_SOURCES for n in wanted):
+        analysed = analyse_sweep(sweep.grid)
+    first = predicted if predicted is not None else analysed
+    assert first is not None
+    done = first.computed()
+    outputs: dict[str, np.ndarray[Any, Any]] = {}
+    kinds: dict[str, str] = {}
+    for name in wanted:
+        if name == "unpredictable":
+            found, _ = column_values("label", first.unpredictable_code, UNPREDICTABLE_LABELS)
+            outputs[name], kinds[name] = found, "label"
+            continue
+        if name == "wheel_mode":
+            # The dominant mode's place in wheel.modes (1-based), as /predict's wheel_mode;
+            # null for a wheel of one mode given without wheel.modes.
+            mode = first.dominant_mode().astype(float) + 1
+            given = sweep.case.wheel is not None and sweep.case.wheel.modes is not None
+            outputs[name] = _grid_values("int", mode if given else mode * np.nan, None, done)
+            kinds[name] = "int"
+            continue
+        if name in FIELD_SOURCES:
+            assert predicted is not None
+            kind, of, labels_of = FIELD_SOURCES[name]
+            values = predicted.values(of)
+        else:
+            assert analysed is not None
+            kind, stab = STABILITY_SOURCES[name]
+            labels_of = None
+            values = analysed.values(stab)
+        outputs[name] = _grid_values(kind, values, labels_of, done)
+        kinds[name] = kind
+    return SweepAnswer(sweep, outputs, kinds)

@@ -35,6 +35,7 @@ from service.schemas import (
     DEFAULT_SWEEP_OUTPUTS,
     MAX_ANGLE_OF_ATTACK,
     MAX_SWEEP_POINTS,
+    MAX_SWEEP_VALUES,
     QUANTITIES,
     SINGLE_MODE_FIELDS,
     SWEEP_FIELDS,
@@ -100,25 +101,35 @@ def _set_leaf(case: dict[str, Any], path: str, value: float) -> None:
     node[leaf] = value
 
 
+def _under_case(exc: ProblemError) -> ProblemError:
+    """A case's problem, its fields named under ``case.``."""
+    if exc.status != 422:
+        return exc
+    errors = [{**e, "field": f"case.{e['field']}"} for e in exc.errors or ()]
+    return ProblemError(exc.status, f"case.{exc.detail}", errors or None)
+
+
 def _merged(case: Case, axes: list[SweepAxis], values: list[Array]) -> case_input.MergedCases:
-    """The case merged with its preset, each absolutely swept field at its first value (a
-    case may leave out what an axis gives): the checks of any case (schema, preset, rail and
-    curve forms), problems naming ``case.…``. The curve geometry is left as the case gives
-    it (a radius goes with a wheelbase; :func:`read_sweep` says which form is missing)."""
+    """The case merged with its preset: the checks of any case (schema, preset, rail and
+    curve forms), problems naming ``case.…``. A case that lacks a field an axis gives is
+    checked with each absolutely swept field at its first value (the curve geometry aside: a
+    radius goes with a wheelbase, and :func:`read_sweep` says which form is missing)."""
+    try:
+        return case_input.merged_cases([case], "")
+    except ProblemError as exc:
+        if exc.status != 422:
+            raise
+        first = exc  # the case as given; with the axes' fields filled in it may be whole
     nested = case.model_dump(exclude_unset=True)
     for axis, v in zip(axes, values, strict=True):
         if not axis.relative and axis.field not in CURVING:
             _set_leaf(nested, axis.field, float(v[0]))
     try:
-        at_first = Case.model_validate(nested)
-        return case_input.merged_cases([at_first], "")
-    except ValidationError as exc:
-        raise from_validation_errors(exc.errors(), ("case",)) from None
+        return case_input.merged_cases([Case.model_validate(nested)], "")
+    except ValidationError:
+        raise _under_case(first) from None
     except ProblemError as exc:
-        if exc.status != 422:
-            raise
-        errors = [{**e, "field": f"case.{e['field']}"} for e in exc.errors or ()]
-        raise ProblemError(exc.status, f"case.{exc.detail}", errors or None) from None
+        raise _under_case(exc) from None
 
 
 def _check_field(k: int, axis: SweepAxis, axes: list[SweepAxis], several: bool) -> None:
@@ -138,15 +149,22 @@ def _check_range(k: int, axis: SweepAxis, values: Array, own: Array | None) -> N
     field's range."""
     low, high = valid_range(axis.field)
     unit, allowed = QUANTITIES[axis.field]
-    field = "values" if axis.values is not None else "start/stop"
     if own is None:
         if values.min() >= low and values.max() <= high:
             return
-        bad = float(values[(values < low) | (values > high)][0])
+        at = int(np.flatnonzero((values < low) | (values > high))[0])
+        bad = float(values[at])
+        if axis.values is not None:
+            field = f"values.{at}"
+        else:  # spaced: the end that lies outside
+            assert axis.start is not None and axis.stop is not None
+            outside = not low <= axis.start <= high
+            field, bad = ("start", axis.start) if outside else ("stop", axis.stop)
         raise _problem(
             f"axes.{k}.{field}",
             f"{axis.field} = {bad:g} {unit} is outside its range {allowed} {unit}",
         )
+    field = "values" if axis.values is not None else "start"
     products = np.multiply.outer(values, own)
     if np.isfinite(products).all() and products.min() >= low and products.max() <= high:
         return
@@ -204,8 +222,12 @@ def read_sweep(body: bytes) -> Sweep:
         name, own = _base_of(k, axis, base, curving)
         if axis.relative:
             if not (np.isfinite(own).all() and (own != 0).all()):
+                unit, allowed = QUANTITIES[axis.field]
+                derived = " (absent, it is derived from the case)" if np.isnan(own).any() else ""
                 raise _problem(
-                    f"axes.{k}.relative", "the case gives no non-zero value of the field to scale"
+                    f"axes.{k}.relative",
+                    f"the case's {axis.field} is {', '.join(f'{v:g}' for v in own[:4])}{derived}: "
+                    f"no non-zero value to scale; sweep it absolutely, in {allowed} {unit}",
                 )
             _check_range(k, axis, values[k], own)
         inputs.append(VariedInput(name, axis.relative))
@@ -220,6 +242,12 @@ def read_sweep(body: bytes) -> Sweep:
     if any(a.field in CURVING for a in axes):
         _check_curving(grid)
     outputs = tuple(dict.fromkeys(request.outputs or DEFAULT_SWEEP_OUTPUTS))
+    if points * len(outputs) > MAX_SWEEP_VALUES:
+        raise _problem(
+            "outputs",
+            f"{points:,} grid points × {len(outputs)} outputs = {points * len(outputs):,} "
+            f"values; at most {MAX_SWEEP_VALUES:,} (fewer outputs, or fewer points)",
+        )
     return Sweep(grid, axes, outputs, request.case)
 
 

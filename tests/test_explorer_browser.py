@@ -224,7 +224,12 @@ def test_explore_a_case_in_the_browser(browser: Any, service: str) -> None:
             f"the SPL of Table 1 at 0 rad, {SPL_AT_0} dB, is shown",
         )
         assert browser.find_element(By.ID, "prediction-squeal").text == "yes"
-        assert browser.find_element(By.ID, "stability-regime").text == "uncoupled"
+        # /stability is a request of its own: waited for, not assumed with the SPL.
+        wait_for(
+            browser,
+            lambda d: d.find_element(By.ID, "stability-regime").text == "uncoupled",
+            "the stability regime of Table 1 at 0 rad, uncoupled",
+        )
 
         # A value the service refuses: its problem beside the form, the field marked.
         mass = browser.find_element(By.NAME, "wheel.mass")
@@ -232,7 +237,7 @@ def test_explore_a_case_in_the_browser(browser: Any, service: str) -> None:
         mass.send_keys("-1")
         problem = wait_for(
             browser,
-            lambda d: "".join(shown_problems(d, "case-problem")),
+            lambda d: (p := "".join(shown_problems(d, "case-problem"))) and "-1 kg" in p and p,
             "the refused wheel mass is shown",
         )
         assert "wheel.mass" in problem and "-1 kg is outside" in problem, problem
@@ -257,9 +262,14 @@ def test_explore_a_case_in_the_browser(browser: Any, service: str) -> None:
             lambda d: (s := spl_shown(d)) is not None and abs(s - SPL_AT_016) < 0.1,
             f"the SPL at 0.16 rad, {SPL_AT_016} dB (the paper), is shown",
         )
-        assert browser.find_element(By.ID, "stability-regime").text == "viscous_coupling"
-        modes = browser.find_elements(By.CSS_SELECTOR, "#stability-modes tbody tr")
-        assert len(modes) == 2
+        wait_for(
+            browser,
+            lambda d: (
+                d.find_element(By.ID, "stability-regime").text == "viscous_coupling"
+                and len(d.find_elements(By.CSS_SELECTOR, "#stability-modes tbody tr")) == 2
+            ),
+            "the stability regime at 0.16 rad, viscous coupling, and its two modes",
+        )
         assert browser.find_element(By.ID, "prediction-frequency").text.startswith("110")
         wait_for(
             browser,
@@ -275,7 +285,7 @@ def test_explore_a_case_in_the_browser(browser: Any, service: str) -> None:
         attack.send_keys("0.03")
         warned = wait_for(
             browser,
-            lambda d: d.find_element(By.ID, "prediction-warnings").text,
+            lambda d: "high_spl" in (t := d.find_element(By.ID, "prediction-warnings").text) and t,
             "the prediction's scope warnings are shown",
         )
         assert "high_spl" in warned and "125 dB" in warned, warned
@@ -293,7 +303,9 @@ def test_explore_a_case_in_the_browser(browser: Any, service: str) -> None:
         stop.clear()
         stop.send_keys("9")
         problem = wait_for(
-            browser, lambda d: "".join(shown_problems(d, "sweep-problem")), "the refused range"
+            browser,
+            lambda d: (p := "".join(shown_problems(d, "sweep-problem"))) and "9 rad" in p and p,
+            "the refused range",
         )
         assert "outside its range" in problem, problem
         assert stop.get_attribute("aria-invalid") == "true"
@@ -303,6 +315,20 @@ def test_explore_a_case_in_the_browser(browser: Any, service: str) -> None:
         assert stop.get_attribute("aria-invalid") is None
 
         duration = browser.find_element(By.ID, "simulation-duration")
+        # A refused submission: its problem shown, and the button ready for the next one.
+        duration.clear()
+        duration.send_keys("0")
+        browser.find_element(By.ID, "simulate-button").click()
+        wait_for(
+            browser,
+            lambda d: "simulation.duration" in "".join(shown_problems(d, "simulation-problem")),
+            "the refused duration is shown",
+        )
+        wait_for(
+            browser,
+            lambda d: d.find_element(By.ID, "simulate-button").is_enabled(),
+            "the Simulate button is enabled again after a refused submission",
+        )
         duration.clear()
         duration.send_keys("1")  # a few ms of work: long enough for the run to settle
         browser.find_element(By.ID, "simulate-button").click()

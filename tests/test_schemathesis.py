@@ -92,7 +92,15 @@ JUSTIFIED = (
     # A sweep's axes relate to each other and to the case: each value within its field's
     # range (times the case's own, where relative), a log scale's ends of one sign, the
     # curve geometry where the case gives it, at most a million points over both axes.
-    ("POST /sweep", "ST202", re.compile(r'"field":"axes(\.\d+(\.\w+(/\w+)?)?)?"')),
+    (
+        "POST /sweep",
+        "ST202",
+        re.compile(
+            r"is outside its range|take \S+ \(the case's|a log scale needs|curve geometry|"
+            r"each wheel mode has its own|grid points|no non-zero value to scale|"
+            r"swept by axes|values; at most"
+        ),
+    ),
     # DELETE /simulate/{id} cancels a job; the job stays, cancelled, until it expires.
     ("Stateful tests", "ST301", re.compile(r"DELETE /simulate/")),
 )

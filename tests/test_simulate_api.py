@@ -216,4 +216,8 @@ async def test_the_plot_of_a_job_without_a_result_is_409(client: httpx.AsyncClie
     assert r.status_code == 202, r.text
     plot = await client.get(f"/simulate/{r.json()['id']}/plot")
     assert plot.status_code == 409 and "queued" in plot.json()["detail"]
+    # A browser's navigation takes anything: the plot (here: not yet), not a 406.
+    navigation = "text/html,application/xhtml+xml,application/xml;q=0.9,*/*;q=0.8"
+    plot = await client.get(f"/simulate/{r.json()['id']}/plot", headers={"accept": navigation})
+    assert plot.status_code == 409
     assert (await client.get("/simulate/0123/plot")).status_code == 404

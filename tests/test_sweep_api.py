@@ -47,8 +47,8 @@ def with_leaf(case: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
     return out
 
 
-def warning_codes(record: dict[str, Any]) -> list[str] | None:
-    return [w["code"] for w in record["scope"]["warnings"]] or None
+def warning_codes(record: dict[str, Any]) -> list[str]:
+    return [w["code"] for w in record["scope"]["warnings"]]
 
 
 async def batch_records(client: httpx.AsyncClient, cases: list[dict[str, Any]]) -> list[Any]:
@@ -66,7 +66,8 @@ def assert_same_as_batch(results: dict[str, Any], records: list[Any], shape: tup
         )
         for got, record in zip(flat, records, strict=True):
             want = warning_codes(record) if name == "scope.warnings" else leaf(record, name)
-            assert got == want, (name, got, want)
+            # The same value and the same JSON type (1 is not 1.0, [] is not null).
+            assert got == want and type(got) is type(want), (name, got, want)
 
 
 async def test_a_contact_angle_sweep_is_the_same_cases_through_predict_batch(
@@ -168,7 +169,7 @@ async def test_a_wheel_of_several_modes_answers_with_its_dominant_mode(
             {"field": "contact.angle", "values": [0.0, 0.1, 0.2]},
             {"field": "wheel.damping", "values": [0.5, 1.0, 4.0], "relative": True},
         ],
-        "outputs": list(SWEEP_PREDICTION_OUTPUTS),
+        "outputs": [*SWEEP_PREDICTION_OUTPUTS, "wheel_mode"],
     }
     r = await post(client, "/sweep", body)
     assert r.status_code == 200, r.text
@@ -177,7 +178,11 @@ async def test_a_wheel_of_several_modes_answers_with_its_dominant_mode(
         for f in (0.5, 1.0, 4.0):
             scaled = [{**m, "damping": m["damping"] * f} for m in modes]
             cases.append(with_leaf(with_leaf(case, "contact.angle", a), "wheel.modes", scaled))
-    assert_same_as_batch(r.json()["results"], await batch_records(client, cases), (3, 3))
+    records = await batch_records(client, cases)
+    assert_same_as_batch(r.json()["results"], records, (3, 3))
+    modes_of = list(itertools.chain.from_iterable(r.json()["results"]["wheel_mode"]))
+    assert modes_of == [record["wheel_mode"] for record in records]
+    assert len(set(modes_of)) == 2  # the dominant mode changes over the grid
     # An absolute value of a field each mode has its own of is refused.
     body["axes"][1]["relative"] = False
     r = await post(client, "/sweep", body)
@@ -233,7 +238,7 @@ async def test_log_axes_and_the_csv_long_format(client: httpx.AsyncClient) -> No
     assert r.status_code == 200 and r.headers["content-type"].startswith("text/csv")
     rows = list(csv.reader(io.StringIO(r.text)))
     assert rows[0] == [
-        "rail.vertical.damping",
+        "rail.vertical.damping.factor",
         "contact.angle",
         "squeal",
         "spl",
@@ -340,12 +345,12 @@ def test_plots_drawn_at_once_in_threads_are_those_drawn_alone() -> None:
         ),
         (
             [{"field": "contact.angle", "values": [0.1, 2.0]}],
-            "axes.0.values",
+            "axes.0.values.1",
             ["2 rad", "[0, 1.5708] rad"],
         ),
         (
             [{"field": "creep.static_friction", "start": 0.0, "stop": 1.0, "num": 5}],
-            "axes.0.start/stop",
+            "axes.0.start",
             ["0 -", "(0, 2]"],
         ),
         (
@@ -383,12 +388,22 @@ def test_plots_drawn_at_once_in_threads_are_those_drawn_alone() -> None:
         (
             [{"field": "wheel.mode_angle", "values": [0.5, 2.0], "relative": True}],
             "axes.0.relative",
-            ["no non-zero"],
+            ["no non-zero", "derived", "[0, 1.5708] rad"],
         ),
         (
             [{"field": "wheel.damping", "values": [1.0, 2e4], "relative": True}],
             "axes.0.values",
             ["factors 1 to 20000", "[0, 1e+06] N·s/m"],
+        ),
+        (
+            [{"field": "creep.static_friction", "start": 0.5, "stop": 3.0, "num": 5}],
+            "axes.0.stop",
+            ["3 -", "(0, 2]"],
+        ),
+        (
+            [{"field": "contact.angle", "values": [0.1, 0.0], "scale": "log"}],
+            "axes.0",
+            ["values of one sign"],
         ),
         ([], "axes", ["at least 1"]),
     ],
@@ -440,3 +455,134 @@ async def test_a_point_without_an_answer_is_null_with_its_reason(client: httpx.A
     assert results["unpredictable"] == ["statically_divergent", None]
     assert results["squeal"][0] is None and results["spl"][0] is None
     assert results["regime"][0] is None and results["squeal"][1] is not None
+
+
+async def test_csv_of_points_without_an_answer_and_of_ints(client: httpx.AsyncClient) -> None:
+    body = {
+        "case": {"preset": "meehan2020", "contact": {"stiffness": 1e11, "angle": 0.16}},
+        "axes": [{"field": "wheel.stiffness", "values": [1e3, 3.57e9]}],
+        "outputs": ["squeal", "mode", "spl", "regime", "scope.warnings", "unpredictable"],
+    }
+    data = (await post(client, "/sweep", body)).json()["results"]
+    assert data["mode"][0] is None and isinstance(data["mode"][1], int)
+    r = await post(client, "/sweep", body, accept="text/csv")
+    assert r.status_code == 200, r.text
+    rows = list(csv.reader(io.StringIO(r.text)))
+    assert rows[1] == ["1000.0", "", "", "", "", "", "statically_divergent"]
+    assert rows[2][1:3] == [str(data["squeal"][1]).lower(), str(data["mode"][1])]
+
+
+async def test_sweeps_the_case_form_allows(client: httpx.AsyncClient) -> None:
+    """An axis overrides the case's field in whatever form the case gives it."""
+    flat_rail = {
+        "preset": "meehan2020",
+        "rail": {"mass": 57.6, "damping": 2.21e4, "stiffness": 2.754e9},
+    }
+    one_mode = {
+        "preset": "meehan2020",
+        "wheel": {"modes": [{"mass": 74.5, "damping": 103.0, "stiffness": 3.57e9}]},
+    }
+    for case, field, values in (
+        (flat_rail, "rail.vertical.mass", [40.0, 80.0]),
+        (one_mode, "wheel.mass", [60.0, 90.0]),
+    ):
+        r = await post(
+            client,
+            "/sweep",
+            {
+                "case": case,
+                "axes": [{"field": field, "values": values}],
+                "outputs": ["spl", "growth_rate"],
+            },
+        )
+        assert r.status_code == 200, r.text
+        if field == "wheel.mass":
+            cases = [
+                {**case, "wheel": {"modes": [{**case["wheel"]["modes"][0], "mass": v}]}}
+                for v in values
+            ]
+        else:
+            rail = case["rail"]
+            cases = [
+                {
+                    "preset": "meehan2020",
+                    "rail": {
+                        "vertical": {
+                            "mass": v,
+                            "damping": rail["damping"],
+                            "stiffness": rail["stiffness"],
+                        },
+                        "lateral": {k: rail[k] for k in ("mass", "damping", "stiffness")},
+                    },
+                }
+                for v in values
+            ]
+        records = await batch_records(client, cases)
+        assert r.json()["results"]["spl"] == [rec["spl"] for rec in records], field
+    curving = {"preset": "meehan2020", "operation": {"curve_radius": 200.0, "wheelbase": 2.5}}
+    r = await post(
+        client,
+        "/sweep",
+        {"case": curving, "axes": [{"field": "operation.angle_of_attack", "values": [0.01]}]},
+    )
+    assert r.status_code == 422 and r.json()["errors"][0]["field"] == "axes.0.field", r.text
+    assert "curve geometry" in r.json()["detail"]
+
+
+async def test_too_many_values_are_refused_naming_the_outputs(client: httpx.AsyncClient) -> None:
+    every = [*SWEEP_PREDICTION_OUTPUTS, *SWEEP_STABILITY_OUTPUTS]
+    r = await post(
+        client,
+        "/sweep",
+        {
+            "case": {"preset": "meehan2020"},
+            "axes": [{"field": "contact.angle", "start": 0, "stop": 0.3, "num": 500_000}],
+            "outputs": every,
+        },
+    )
+    assert r.status_code == 422 and r.json()["errors"][0]["field"] == "outputs", r.text
+    assert "12,000,000" in r.json()["detail"]
+
+
+async def test_a_case_id_is_text_in_a_title_never_mathtext(client: httpx.AsyncClient) -> None:
+    for name in ("$\\\\foo$", "costs $5 and $6", "a $x^$ b"):
+        line = {
+            "case": {"preset": "meehan2020", "id": name},
+            "axes": [{"field": "contact.angle", "values": [0.0, 0.1]}],
+        }
+        r = await post(client, "/sweep", line, accept="image/svg+xml")
+        assert r.status_code == 200, r.text
+        assert any(t.startswith(f"{name}: squeal level") for t in _svg_texts(r.content))
+
+
+async def test_listed_values_in_any_order_draw_the_sorted_plot(client: httpx.AsyncClient) -> None:
+    def line(values: list[float]) -> dict[str, Any]:
+        return {
+            "case": {"preset": "meehan2020"},
+            "axes": [{"field": "contact.angle", "values": values}],
+        }
+
+    shuffled = [0.2, 0.0, 0.35, 0.1, 0.05, 0.3]
+    for plot in ("level", "modes"):
+        drawn = [
+            (await post(client, f"/sweep?plot={plot}", line(v), accept="image/svg+xml")).content
+            for v in (shuffled, sorted(shuffled))
+        ]
+        assert drawn[0] == drawn[1], plot
+
+
+async def test_a_sweep_waits_for_room_then_is_503() -> None:
+    from service.admission import WeightedLimiter
+    from service.problems import ProblemError
+
+    room = WeightedLimiter(10)
+    async with room.hold(8, 1.0, "/sweep"):
+        with pytest.raises(ProblemError) as refused:
+            async with room.hold(5, 0.05, "/sweep"):
+                pass
+        assert refused.value.status == 503 and refused.value.headers == {"Retry-After": "5"}
+        async with room.hold(2, 0.05, "/sweep"):  # what fits goes at once
+            assert room.used == 10
+    async with room.hold(50, 0.05, "/sweep"):  # a weight above the capacity takes it all
+        assert room.used == 10
+    assert room.used == 0

@@ -31,13 +31,39 @@ WIDTH_PX = 800
 _DPI = 100
 
 
+def _ranges(accept: str) -> list[tuple[str, float]]:
+    """The media ranges of an Accept header with their q values, in the order given."""
+    found = []
+    for part in accept.lower().split(","):
+        media, *params = (p.strip() for p in part.split(";"))
+        q = 1.0
+        for param in params:
+            if param.startswith("q="):
+                try:
+                    q = float(param[2:])
+                except ValueError:
+                    q = 0.0
+        if media and q > 0:
+            found.append((media, q))
+    return found
+
+
 def image_type(request: Request) -> str | None:
-    """The image type Accept names (SVG first where it names both), or None for data."""
-    accept = request.headers.get("accept", "").lower()
-    for media in IMAGE_TYPES:
-        if media in accept:
-            return media
-    return None
+    """The image type Accept asks for (the higher q first, then the first named; ``image/*``
+    is SVG), or None where it names none: the answer is data."""
+    ranges = _ranges(request.headers.get("accept", ""))
+    named = sorted(
+        ((q, -k, m) for k, (m, q) in enumerate(ranges) if m in IMAGE_TYPES), reverse=True
+    )
+    if named:
+        return named[0][2]
+    return SVG if any(m == "image/*" for m, _ in ranges) else None
+
+
+def takes_any(request: Request) -> bool:
+    """Accept is absent or takes anything (``*/*``, as a browser's navigation does)."""
+    accept = request.headers.get("accept", "")
+    return not accept.strip() or any(m == "*/*" for m, _ in _ranges(accept))
 
 
 def new_figure(height_px: int) -> Figure:
@@ -56,13 +82,16 @@ def render(figure: Figure, media: str) -> bytes:
     return out.getvalue()
 
 
+#: Shorter names where the schema's description says more than an axis can hold.
+_SHORT_NAMES = {"wheel.mode_angle": "Wheel mode angle q", "operation.wheelbase": "Wheelbase b"}
+
+
 def field_label(path: str, relative: bool = False) -> str:
     """An axis label of a case field: its name and unit (a factor of it where relative)."""
-    name = QUANTITY_NAMES.get(path, path)
-    if len(name) > 36:  # the long descriptions: the field's path says it in fewer words
-        name = name.split(" between ")[0].split(" of ")[0]
+    name = _SHORT_NAMES.get(path) or QUANTITY_NAMES.get(path, path)
+    name = name.split(" between ")[0].split(" (")[0]
     if path.startswith(("rail.vertical.", "rail.lateral.")):
         name = f"{name}, {path.split('.')[1]}"
     if relative:
-        return f"{name}: factor of the case's [-]"
+        return f"{name}, factor of the case's [-]"
     return f"{name} [{QUANTITIES[path][0]}]" if path in QUANTITIES else path

@@ -114,6 +114,7 @@ def simulation_plot(
         f"{_number(spl, 'dB', 4)}",
         loc="left",
         fontsize="medium",
+        parse_math=False,  # the case's id is the caller's text, never mathtext
     )
 
     nominal = float(prediction.nominal_creepage.flat[0])

@@ -8,12 +8,13 @@ and the regime boundaries over the SPL.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 from matplotlib.artist import Artist
 from matplotlib.axes import Axes
-from matplotlib.colors import TwoSlopeNorm
+from matplotlib.colors import ListedColormap, TwoSlopeNorm
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
@@ -43,6 +44,12 @@ _NO_LEVEL = "///"  # hatched: squeals, but (23) gives no level (scope.amplitude_
 _REGIME_CODES = {label: code for code, label in REGIME_LABELS.items()}
 
 
+#: Points a line keeps at most: a plot 800 px wide shows no more, and drawing more costs.
+_MOST_LINE_POINTS = 4000
+#: Artists beyond this many stretches or changes are drawn as one image inside an SVG.
+_MANY = 500
+
+
 def _runs(mask: np.ndarray[Any, Any]) -> list[tuple[int, int]]:
     """The (first, last) index of each run of True in a one-dimensional mask."""
     edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
@@ -56,16 +63,57 @@ def _shade(
     color: str,
     hatch: str | None = None,
 ) -> None:
-    """Shade the stretches where ``mask`` holds, each to halfway to its neighbours."""
-    style: dict[str, Any] = {"lw": 0, "zorder": 0, "hatch": hatch}
-    style |= {"facecolor": "none", "edgecolor": "0.5"} if hatch else {"color": color}
-    if x.size == 1:
-        if mask[0]:
-            ax.axvspan(x[0] - 0.5, x[0] + 0.5, **style)
+    """Shade the stretches where ``mask`` holds, each to halfway to its neighbours, as one
+    collection (a point alone is not shaded: it has no neighbours to reach halfway to)."""
+    if x.size < 2 or not mask.any():
         return
     mids = np.concatenate([[x[0]], (x[1:] + x[:-1]) / 2, [x[-1]]])
-    for first, last in _runs(mask):
-        ax.axvspan(mids[first], mids[last + 1], **style)
+    runs = _runs(mask)
+    spans = [(mids[first], mids[last + 1] - mids[first]) for first, last in runs]
+    style: dict[str, Any] = {"lw": 0, "zorder": 0, "hatch": hatch}
+    style |= {"facecolor": "none", "edgecolor": "0.5"} if hatch else {"facecolor": color}
+    bars = ax.broken_barh(spans, (0, 1), transform=ax.get_xaxis_transform(), **style)
+    bars.set_rasterized(len(runs) > _MANY)
+
+
+def _thin(x: np.ndarray[Any, Any], y: np.ndarray[Any, Any]) -> tuple[Any, Any]:
+    """A line of many points as the points a plot can show: in each of about
+    :data:`_MOST_LINE_POINTS` / 2 stretches its lowest and highest point and its first gap
+    (NaN), so that the envelope and the gaps stay."""
+    n = x.size
+    if n <= _MOST_LINE_POINTS:
+        return x, y
+    size = math.ceil(n / (_MOST_LINE_POINTS // 2))
+    buckets = math.ceil(n / size)
+    padded = np.full(buckets * size, np.nan)
+    padded[:n] = y
+    rows = padded.reshape(buckets, size)
+    finite = np.isfinite(rows)
+    base = np.arange(buckets) * size
+    low = base + np.argmin(np.where(finite, rows, np.inf), axis=1)
+    high = base + np.argmax(np.where(finite, rows, -np.inf), axis=1)
+    gap = base + np.argmax(~finite, axis=1)
+    keep = np.concatenate([low[finite.any(1)], high[finite.any(1)], gap[(~finite).any(1)]])
+    keep = np.unique(np.concatenate([[0, n - 1], keep[keep < n]]))
+    return x[keep], y[keep]
+
+
+def _sorted(answer: SweepAnswer) -> tuple[list[Any], dict[str, Any]]:
+    """The axes' values in ascending order, and each output reordered along them (listed
+    values may come in any order; a plot draws them in order)."""
+    values = list(answer.sweep.grid.axes)
+    outputs = dict(answer.outputs)
+    for k, v in enumerate(values):
+        order = np.argsort(v, kind="stable")
+        if (order != np.arange(v.size)).any():
+            values[k] = v[order]
+            outputs = {name: np.take(o, order, axis=k) for name, o in outputs.items()}
+    return values, outputs
+
+
+def _title(ax: Axes, text: str) -> None:
+    # A case's id is the caller's text: never read as mathtext ($…$).
+    ax.set_title(text, loc="left", parse_math=False)
 
 
 def _regime_codes(labels: np.ndarray[Any, Any]) -> np.ndarray[Any, Any]:
@@ -86,33 +134,44 @@ def level_plot(answer: SweepAnswer) -> Figure:
     return _level_line(answer)
 
 
+def _against(answer: SweepAnswer) -> str:
+    axis = answer.sweep.axes[0]
+    return field_label(axis.field, axis.relative)
+
+
 def _level_line(answer: SweepAnswer) -> Figure:
-    sweep, out = answer.sweep, answer.outputs
+    sweep = answer.sweep
     axis = sweep.axes[0]
-    x = sweep.grid.axes[0]
+    (x,), out = _sorted(answer)
     figure = new_figure(560)
     top, bottom = figure.subplots(2, 1, sharex=True, height_ratios=(3, 2))
-    quiet = ~out["squeal"].astype(bool) & (out["unpredictable"] == None)  # noqa: E711
     unanswered = out["unpredictable"] != None  # noqa: E711
-    unlevelled = out["squeal"].astype(bool) & ~np.isfinite(out["spl"].astype(float))
+    squeal = out["squeal"] == True  # noqa: E712  (None where a point has no answer)
+    quiet = (out["squeal"] == False) & ~unanswered  # noqa: E712
+    unlevelled = squeal & ~np.isfinite(out["spl"].astype(float))
     for ax in (top, bottom):
         _shade(ax, x, quiet, _NO_SQUEAL)
         _shade(ax, x, unanswered, _NO_ANSWER)
         _shade(ax, x, unlevelled, "none", _NO_LEVEL)
-    top.plot(x, out["spl"], color="C3", lw=2, marker="." if x.size <= 40 else None)
+    top.plot(
+        *_thin(x, out["spl"].astype(float)), color="C3", lw=2, marker="." if x.size <= 40 else None
+    )
     top.set_ylabel("SPL [dB]")
-    top.set_title(f"{sweep.title}: squeal level against {field_label(axis.field)}", loc="left")
-    bottom.plot(x, out["growth_rate"], color="C0", lw=1.5)
+    _title(top, f"{sweep.title}: squeal level against {_against(answer)}")
+    bottom.plot(*_thin(x, out["growth_rate"].astype(float)), color="C0", lw=1.5)
     bottom.axhline(0.0, color="k", lw=0.8)
     bottom.set_ylabel("Growth rate Re s [1/s]")
     bottom.set_xlabel(field_label(axis.field, axis.relative))
     codes = _regime_codes(out["regime"])
     changes = np.flatnonzero(np.diff(codes) != 0)
-    for k in changes:
-        if np.isfinite(codes[k]) and np.isfinite(codes[k + 1]):
-            for ax in (top, bottom):
-                ax.axvline((x[k] + x[k + 1]) / 2, color="0.3", ls=":", lw=1)
-    handles = [
+    changes = changes[np.isfinite(codes[changes]) & np.isfinite(codes[changes + 1])]
+    if changes.size:
+        at = (x[changes] + x[changes + 1]) / 2
+        for ax in (top, bottom):
+            lines = ax.vlines(at, 0, 1, transform=ax.get_xaxis_transform(), colors="0.3", lw=1)
+            lines.set_linestyle(":")
+            lines.set_rasterized(changes.size > _MANY)
+    handles: list[Artist] = [
         Line2D([], [], color="C3", lw=2, label="SPL (9) of the limit cycle"),
         Line2D([], [], color="C0", lw=1.5, label="growth rate at the operating point"),
         Patch(color=_NO_SQUEAL, label="no squeal"),
@@ -122,7 +181,8 @@ def _level_line(answer: SweepAnswer) -> Figure:
         handles.append(Patch(fill=False, hatch=_NO_LEVEL, label="squeals; (23) gives no level"))
     if unanswered.any():
         handles.append(Patch(color=_NO_ANSWER, label="no answer (unpredictable)"))
-    top.legend(handles=handles, fontsize="small", loc="best")
+    # A fixed place: "best" searches every point of every line (seconds for a million).
+    top.legend(handles=handles, fontsize="small", loc="lower center", framealpha=0.85)
     _regime_names(bottom, x, codes)
     _scale(bottom, axis.scale)
     for ax in (top, bottom):
@@ -135,8 +195,9 @@ def _regime_names(ax: Axes, x: np.ndarray[Any, Any], codes: np.ndarray[Any, Any]
     finite = np.isfinite(codes)
     starts = np.flatnonzero(np.diff(np.concatenate([[np.nan], codes])) != 0)
     ends = np.concatenate([starts[1:], [codes.size]]) - 1
-    for first, last in zip(starts, ends, strict=True):
-        if not finite[first] or last - first < max(2, codes.size // 12):
+    wide = [(a, b) for a, b in zip(starts, ends, strict=True) if b - a >= max(2, codes.size // 12)]
+    for first, last in wide[:12]:
+        if not finite[first]:
             continue
         name = REGIME_LABELS[int(codes[first])].replace("_", " ")
         ax.annotate(
@@ -150,10 +211,16 @@ def _regime_names(ax: Axes, x: np.ndarray[Any, Any], codes: np.ndarray[Any, Any]
         )
 
 
+def _axes_of_map(answer: SweepAnswer, ax: Axes) -> None:
+    rows, columns = answer.sweep.axes
+    ax.set_xlabel(field_label(columns.field, columns.relative))
+    ax.set_ylabel(field_label(rows.field, rows.relative))
+    _scale(ax, columns.scale, "x")
+    _scale(ax, rows.scale, "y")
+
+
 def _level_map(answer: SweepAnswer) -> Figure:
-    sweep, out = answer.sweep, answer.outputs
-    rows, columns = sweep.axes
-    y, x = sweep.grid.axes
+    (y, x), out = _sorted(answer)
     figure = new_figure(640)
     ax = figure.subplots()
     spl = np.ma.masked_invalid(out["spl"].astype(float))
@@ -161,31 +228,46 @@ def _level_map(answer: SweepAnswer) -> Figure:
     mesh = ax.pcolormesh(x, y, spl, shading="nearest", cmap="magma", rasterized=True)
     figure.colorbar(mesh, ax=ax, label="SPL [dB] (blank: no squeal)")
     handles: list[Artist] = []
+    unanswered = out["unpredictable"] != None  # noqa: E711
+    if unanswered.any():
+        grey = np.ma.masked_where(~unanswered, np.ones(unanswered.shape))
+        ax.pcolormesh(
+            x, y, grey, shading="nearest", cmap=ListedColormap([_NO_ANSWER]), rasterized=True
+        )
+        handles.append(Patch(color=_NO_ANSWER, label="no answer (unpredictable)"))
+    both = min(x.size, y.size) > 1  # a contour needs two points along each axis
     growth = out["growth_rate"].astype(float)
     finite = growth[np.isfinite(growth)]
-    if min(x.size, y.size) > 1 and finite.size and finite.min() < 0 < finite.max():
+    if both and finite.size and finite.min() < 0 < finite.max():
         ax.contour(x, y, growth, levels=[0.0], colors="k", linewidths=1.8)
         handles.append(Line2D([], [], color="k", lw=1.8, label="squeal boundary (Re s = 0)"))
-    unlevelled = out["squeal"].astype(bool) & spl.mask
-    if unlevelled.any() and min(x.size, y.size) > 1:
+    unlevelled = (out["squeal"] == True) & spl.mask  # noqa: E712
+    if both and unlevelled.any():
         ax.contourf(
             x, y, unlevelled.astype(float), levels=[0.5, 1.5], colors="none", hatches=[_NO_LEVEL]
         )
         handles.append(Patch(fill=False, hatch=_NO_LEVEL, label="squeals; (23) gives no level"))
     codes = _regime_codes(out["regime"])
     present = np.unique(codes[np.isfinite(codes)])
-    if min(x.size, y.size) > 1 and present.size > 1:
-        halves = (present[1:] + present[:-1]) / 2
-        ax.contour(x, y, codes, levels=halves, colors="C0", linewidths=1.2, linestyles="--")
+    if both and present.size > 1:
+        # Each regime's edge (its indicator's half level): regimes whose codes are not
+        # neighbours meet on one line, not on two.
+        for code in present:
+            ax.contour(
+                x,
+                y,
+                (codes == code).astype(float),
+                levels=[0.5],
+                colors="C0",
+                linewidths=1.2,
+                linestyles="--",
+            )
         names = ", ".join(REGIME_LABELS[int(c)].replace("_", " ") for c in present)
         handles.append(Line2D([], [], color="C0", ls="--", label=f"regime boundary ({names})"))
     if handles:
         ax.legend(handles=handles, fontsize="small", loc="upper right", framealpha=0.85)
-    ax.set_xlabel(field_label(columns.field, columns.relative))
-    ax.set_ylabel(field_label(rows.field, rows.relative))
-    _scale(ax, columns.scale, "x")
-    _scale(ax, rows.scale, "y")
-    ax.set_title(f"{sweep.title}: squeal level (SPL) map", loc="left")
+    _axes_of_map(answer, ax)
+    _title(ax, f"{answer.sweep.title}: squeal level (SPL) map")
     return figure
 
 
@@ -193,30 +275,51 @@ def modes_plot(answer: SweepAnswer) -> Figure:
     """The two coupled modes over the sweep: growth rate and frequency of each against one
     field (the closed form beside the exact eigenvalues), or the larger growth rate over a
     map of two."""
-    sweep, out = answer.sweep, answer.outputs
-    if len(sweep.axes) == 2:
+    if len(answer.sweep.axes) == 2:
         return _modes_map(answer)
-    axis = sweep.axes[0]
-    x = sweep.grid.axes[0]
+    axis = answer.sweep.axes[0]
+    (x,), out = _sorted(answer)
     figure = new_figure(620)
     top, bottom = figure.subplots(2, 1, sharex=True)
     # The exact eigenvalues as open markers, a few along the line: where they sit on the
     # closed form's line the two agree.
-    exact = {"ls": "none", "marker": "o", "mfc": "none", "markevery": max(1, x.size // 15)}
+    every = max(1, x.size // 15)
+    exact = {"ls": "none", "marker": "o", "mfc": "none"}
     for k, color in ((0, "C0"), (1, "C1")):
-        top.plot(x, out[f"modes.{k}.growth_rate"], color=color, lw=2, label=f"mode {k + 1} (19)")
-        top.plot(x, out[f"exact.{k}.growth_rate"], color=color, label="exact", **exact)
-        bottom.plot(x, out[f"modes.{k}.frequency"], color=color, lw=2, label=f"mode {k + 1}")
-        bottom.plot(x, out[f"exact.{k}.frequency"], color=color, **exact)
-    bottom.plot(x, out["uncoupled_frequencies.wheel"], color="0.4", ls=":", label="wheel alone")
-    bottom.plot(x, out["uncoupled_frequencies.rail"], color="0.6", ls="-.", label="rail alone")
+        for ax, name, label in (
+            (top, "growth_rate", f"mode {k + 1} (19)"),
+            (bottom, "frequency", f"mode {k + 1}"),
+        ):
+            ax.plot(
+                *_thin(x, out[f"modes.{k}.{name}"].astype(float)), color=color, lw=2, label=label
+            )
+            marked = out[f"exact.{k}.{name}"].astype(float)
+            ax.plot(
+                x[::every],
+                marked[::every],
+                color=color,
+                label="exact" if ax is top else None,
+                **exact,
+            )
+    bottom.plot(
+        *_thin(x, out["uncoupled_frequencies.wheel"].astype(float)),
+        color="0.4",
+        ls=":",
+        label="wheel alone",
+    )
+    bottom.plot(
+        *_thin(x, out["uncoupled_frequencies.rail"].astype(float)),
+        color="0.6",
+        ls="-.",
+        label="rail alone",
+    )
     top.axhline(0.0, color="k", lw=0.8)
     top.set_ylabel("Growth rate σ [1/s]")
-    top.legend(fontsize="small", ncols=2)
-    top.set_title(f"{sweep.title}: coupled modes against {field_label(axis.field)}", loc="left")
+    top.legend(fontsize="small", ncols=2, loc="lower right")
+    _title(top, f"{answer.sweep.title}: coupled modes against {_against(answer)}")
     bottom.set_ylabel("Frequency [Hz]")
     bottom.set_xlabel(field_label(axis.field, axis.relative))
-    bottom.legend(fontsize="small", ncols=2)
+    bottom.legend(fontsize="small", ncols=2, loc="lower right")
     _scale(bottom, axis.scale)
     for ax in (top, bottom):
         ax.grid(True, alpha=0.3)
@@ -224,9 +327,8 @@ def modes_plot(answer: SweepAnswer) -> Figure:
 
 
 def _modes_map(answer: SweepAnswer) -> Figure:
-    sweep, out = answer.sweep, answer.outputs
-    rows, columns = sweep.axes
-    y, x = sweep.grid.axes
+    (y, x), out = _sorted(answer)
+    # The larger of the two modes' growth rates: the closed form's verdict at each point.
     growth = np.fmax(out["modes.0.growth_rate"], out["modes.1.growth_rate"]).astype(float)
     figure = new_figure(640)
     ax = figure.subplots()
@@ -242,9 +344,6 @@ def _modes_map(answer: SweepAnswer) -> Figure:
             fontsize="small",
             loc="upper right",
         )
-    ax.set_xlabel(field_label(columns.field, columns.relative))
-    ax.set_ylabel(field_label(rows.field, rows.relative))
-    _scale(ax, columns.scale, "x")
-    _scale(ax, rows.scale, "y")
-    ax.set_title(f"{sweep.title}: growth rate of the coupled modes", loc="left")
+    _axes_of_map(answer, ax)
+    _title(ax, f"{answer.sweep.title}: growth rate of the coupled modes")
     return figure

@@ -28,7 +28,7 @@ from service.jobs.store import (
     purge_now_and_then,
 )
 from service.openapi_spec import problem_responses, request_body
-from service.plots.rendering import PNG, SVG, image_type, render
+from service.plots.rendering import PNG, SVG, image_type, render, takes_any
 from service.plots.simulation_plot import job_plot
 from service.problems import ProblemError
 from service.schemas import History, JobList, JobSummary, SimulationRequest
@@ -298,9 +298,9 @@ async def get_plot(job_id: str, request: Request) -> Response:
     """The plot of a succeeded job (``Accept: image/svg+xml``, the default, or
     ``image/png``): the wheel velocity with its envelope beside the analytical amplitude (23)
     and growth, the creepage against time, and the operating loop on the creep curve."""
-    accept = request.headers.get("accept", "")
-    media = image_type(request) or (SVG if accept in ("", "*/*", "image/*") else None)
+    media = image_type(request) or (SVG if takes_any(request) else None)
     if media is None:
+        accept = request.headers.get("accept", "")
         raise ProblemError(406, f"Accept {accept!r}: the plot is {SVG} or {PNG}.")
     job = await run_in_threadpool(_get, job_id, _owner(request))
     if job.result is None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from functools import cache
 from typing import Literal
 
 from fastapi import APIRouter, Query, Request
@@ -10,11 +11,14 @@ from fastapi.responses import Response
 from starlette.concurrency import run_in_threadpool
 
 from service import sweep_answers, sweep_request
+from service.admission import WeightedLimiter
 from service.http_io import CSV, JSON, media_type, read_body, wants
 from service.openapi_spec import problem_responses, request_body
 from service.plots.rendering import PNG, SVG, image_type, render
 from service.plots.sweep_plots import LEVEL_OUTPUTS, MODES_OUTPUTS, level_plot, modes_plot
 from service.schemas import SweepRequest, SweepResponse
+from service.settings import get_settings
+from service.sweep_request import Sweep
 
 router = APIRouter(prefix="/sweep", tags=["sweep"])
 
@@ -31,16 +35,24 @@ _PLOT = Query(
 )
 
 
-def _sweep(body: bytes, out: str, plot: Plot) -> Response:
+@cache
+def _in_flight() -> WeightedLimiter:
+    return WeightedLimiter(get_settings().max_sweep_rows_in_flight)
+
+
+def _read(body: bytes, out: str, plot: Plot) -> Sweep:
     sweep = sweep_request.read_sweep(body)
     if out in (SVG, PNG):
-        sweep = dataclasses.replace(
-            sweep, outputs=LEVEL_OUTPUTS if plot == "level" else MODES_OUTPUTS
-        )
-        answer = sweep_answers.answer(sweep)
+        drawn = LEVEL_OUTPUTS if plot == "level" else MODES_OUTPUTS
+        sweep = dataclasses.replace(sweep, outputs=drawn)
+    return sweep
+
+
+def _answer(sweep: Sweep, out: str, plot: Plot) -> Response:
+    answer = sweep_answers.answer(sweep)
+    if out in (SVG, PNG):
         figure = level_plot(answer) if plot == "level" else modes_plot(answer)
         return Response(render(figure, out), media_type=out)
-    answer = sweep_answers.answer(sweep)
     if out == CSV:
         return Response(answer.csv(), media_type=CSV)
     return Response(answer.json(), media_type=JSON)
@@ -52,7 +64,7 @@ def _sweep(body: bytes, out: str, plot: Plot) -> Response:
     response_model=SweepResponse,
     openapi_extra=request_body(SweepRequest),
     responses={
-        **problem_responses(400, 404, 413, 415, 422),
+        **problem_responses(400, 404, 413, 415, 422, 503),
         200: {
             "content": {
                 CSV: {"schema": {"type": "string"}},
@@ -67,8 +79,13 @@ async def sweep(request: Request, plot: Plot = _PLOT) -> Response:
     point evaluated as /predict (and /stability, for its outputs) evaluates a case, in one
     call. JSON: each output as nested arrays of the grid's shape; ``Accept: text/csv``: a
     line per point, the axis columns then the outputs; ``Accept: image/svg+xml`` or
-    ``image/png``: a plot (``plot``)."""
+    ``image/png``: a plot (``plot``). A sweep waits for room among the others a replica is
+    evaluating (SQUEAL_MAX_SWEEP_ROWS_IN_FLIGHT cases), else 503 after SQUEAL_SWEEP_WAIT."""
     media_type(request)
     out = image_type(request) or wants(request, JSON)
     body = await read_body(request, MAX_SWEEP_BODY)
-    return await run_in_threadpool(_sweep, body, out, plot)
+    sweep = await run_in_threadpool(_read, body, out, plot)
+    settings = get_settings()
+    # Evaluated, encoded and drawn while holding its room: all three hold its arrays.
+    async with _in_flight().hold(sweep.grid.rows, settings.sweep_wait, "/sweep"):
+        return await run_in_threadpool(_answer, sweep, out, plot)

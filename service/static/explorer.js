@@ -3,6 +3,7 @@
 
 const DEBOUNCE_MS = 300;
 const POLL_MS = 300;
+const WATCH_MS = 15 * 60 * 1000; // how long a simulation is watched at most
 const SWEEP_POINTS = 101;
 const SVG = "image/svg+xml";
 const FINISHED = new Set(["succeeded", "failed", "cancelled"]);
@@ -369,6 +370,7 @@ async function refresh() {
   clearInvalid();
   const read = readCase();
   if (read.errors) {
+    $("busy").hidden = true; // the aborted round never ends its own marker
     showProblem("case-problem", formProblem(read.errors));
     return;
   }
@@ -451,6 +453,7 @@ function schedule() {
 // ---------------------------------------------------------------- simulation
 
 let job = null; // {id, controller}
+let submitting = null; // the AbortController of the latest submission
 
 async function simulate() {
   const read = readCase();
@@ -460,6 +463,7 @@ async function simulate() {
   }
   job?.controller.abort();
   const controller = new AbortController();
+  submitting = controller; // the latest submission, whether or not it made a job
   const duration = Number($("simulation-duration").value);
   const body = { ...read.body, simulation: { duration } };
   showProblem("simulation-problem", null);
@@ -471,9 +475,17 @@ async function simulate() {
     let state = await api("/simulate", { method: "POST", body, signal: controller.signal });
     job = { id: state.id, controller };
     $("simulate-cancel").hidden = false;
-    while (!FINISHED.has(state.status)) {
+    // Polled less often as it runs on (up to every 2 s), and watched for WATCH_MS at most:
+    // a job with no live worker stays queued, and the page must not poll it for ever.
+    const until = Date.now() + WATCH_MS;
+    for (let k = 0; !FINISHED.has(state.status); k++) {
       setProgress(state.progress, state.status);
-      await new Promise((resolve) => setTimeout(resolve, POLL_MS));
+      if (Date.now() > until) {
+        throw new Error(`job ${state.id} still ${state.status} after ${WATCH_MS / 60000} min: ` +
+          "stopped watching it (GET /simulate/{id} tells how it ends)");
+      }
+      const wait = Math.min(2000, POLL_MS * 1.15 ** k);
+      await new Promise((resolve) => setTimeout(resolve, wait));
       state = await api(`/simulate/${state.id}?history=false`, { signal: controller.signal });
     }
     setProgress(state.progress, state.status);
@@ -490,7 +502,7 @@ async function simulate() {
       showProblem("simulation-problem", error);
     }
   } finally {
-    if (job?.controller === controller) {
+    if (submitting === controller) { // a newer submission ends its own
       $("simulate-button").disabled = false;
       $("simulate-cancel").hidden = true;
     }
