@@ -32,14 +32,21 @@ BODY = {
         {"field": "operation.angle_of_attack", "start": 0.001, "stop": 0.03, "num": 1000},
     ],
 }
+#: The heaviest plot: both coupled modes (the stability analysis) over a million points.
+MODES_LINE = {
+    "case": {"preset": "meehan2020"},
+    "axes": [{"field": "contact.angle", "start": 0.0, "stop": 0.6, "num": 1_000_000}],
+}
 GOAL_SECONDS = 5.0
 ROUNDS = 3
 
 
-def _post(connection: http.client.HTTPConnection, body: bytes, accept: str) -> tuple[float, int]:
+def _post(
+    connection: http.client.HTTPConnection, body: bytes, accept: str, url: str = "/sweep"
+) -> tuple[float, int]:
     t = time.perf_counter()
     connection.request(
-        "POST", "/sweep", body=body, headers={"content-type": "application/json", "accept": accept}
+        "POST", url, body=body, headers={"content-type": "application/json", "accept": accept}
     )
     response = connection.getresponse()
     answer = response.read()
@@ -52,15 +59,23 @@ def main() -> None:
     body = orjson.dumps(BODY)
     grid = read_sweep(body).grid
     predict_sweep(grid)  # warm: the thread pool and the pages
-    kinds = {"JSON": "application/json", "CSV": "text/csv", "SVG map": "image/svg+xml"}
+    modes = orjson.dumps(MODES_LINE)
+    #: name → (body, Accept, URL)
+    kinds = {
+        "1,000 × 1,000 points, JSON": (body, "application/json", "/sweep"),
+        "1,000 × 1,000 points, CSV": (body, "text/csv", "/sweep"),
+        "1,000 × 1,000 points, SVG map": (body, "image/svg+xml", "/sweep"),
+        "1,000,000 points, SVG of both modes": (modes, "image/svg+xml", "/sweep?plot=modes"),
+    }
     times: dict[str, list[float]] = {k: [] for k in (*kinds, "domain")}
     sizes: dict[str, int] = {}
     with serving(quiet=True) as server:
         connection = http.client.HTTPConnection("127.0.0.1", server.port, timeout=120)
-        _post(connection, body, kinds["JSON"])  # warm the server's path
+        for sent, accept, url in kinds.values():  # warm the server's paths
+            _post(connection, sent, accept, url)
         for _ in range(ROUNDS):
-            for name, accept in kinds.items():
-                elapsed, sizes[name] = _post(connection, body, accept)
+            for name, (sent, accept, url) in kinds.items():
+                elapsed, sizes[name] = _post(connection, sent, accept, url)
                 times[name].append(elapsed)
             t = time.perf_counter()
             predict_sweep(grid)
@@ -73,7 +88,7 @@ def main() -> None:
     for name in kinds:
         median = statistics.median(times[name])
         print(
-            f"| `/sweep`, 1,000 × 1,000 points, {name} ({sizes[name] / 1e6:.1f} MB), end to "
+            f"| `/sweep`, {name} ({sizes[name] / 1e6:.1f} MB), end to "
             f"end | {median:.2f} s median of {ROUNDS} (best {min(times[name]):.2f}); "
             f"{median / domain:.1f}× the domain's prediction of the million cases alone "
             f"({domain:.2f} s) | < {GOAL_SECONDS:g} s | "

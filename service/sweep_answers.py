@@ -165,9 +165,11 @@ def answer(sweep: Sweep) -> SweepAnswer:
         if name == "wheel_mode":
             # The dominant mode's place in wheel.modes (1-based), as /predict's wheel_mode;
             # null for a wheel of one mode given without wheel.modes.
-            mode = first.dominant_mode().astype(float) + 1
             given = sweep.case.wheel is not None and sweep.case.wheel.modes is not None
-            outputs[name] = _grid_values("int", mode if given else mode * np.nan, None, done)
+            if given:
+                outputs[name] = _grid_values("int", first.dominant_mode() + 1, None, done)
+            else:
+                outputs[name] = np.full(first.shape, None, dtype=object)
             kinds[name] = "int"
             continue
         if name in FIELD_SOURCES:
