@@ -136,7 +136,8 @@ def _check_field(k: int, axis: SweepAxis, axes: list[SweepAxis], several: bool) 
     where = f"axes.{k}.field"
     if any(a.field == axis.field for a in axes[:k]):
         raise _problem(where, f"{axis.field} is swept by axes.{k - 1} already")
-    if several and axis.field in _PER_MODE and not axis.relative:
+    # A rail field is per mode only where a mode gives its own rail (read_sweep checks).
+    if several and axis.field in _PER_MODE and not axis.relative and axis.field[:5] != "rail.":
         raise _problem(
             where,
             f"each wheel mode has its own {axis.field}: sweep it as relative (factors of each "
@@ -213,6 +214,15 @@ def read_sweep(body: bytes) -> Sweep:
     if points > MAX_SWEEP_POINTS:
         raise _problem("axes", f"{points:,} grid points; at most {MAX_SWEEP_POINTS:,}")
     merged = _merged(request.case, axes, values)
+    wheels = merged.wheels
+    own_rails = several and wheels is not None and any(wheels.own_rail)
+    for k, axis in enumerate(axes):
+        if own_rails and axis.field[:5] == "rail." and not axis.relative:
+            raise _problem(
+                f"axes.{k}.field",
+                f"a wheel mode gives a rail of its own, and so its own {axis.field}: sweep it "
+                "as relative (factors of each mode's value)",
+            )
     base = batch_fields(merged)
     curving = None
     if merged.curving is not None:

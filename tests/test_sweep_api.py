@@ -586,3 +586,57 @@ async def test_a_sweep_waits_for_room_then_is_503() -> None:
     async with room.hold(50, 0.05, "/sweep"):  # a weight above the capacity takes it all
         assert room.used == 10
     assert room.used == 0
+
+
+async def test_the_shaded_quiet_stretch_starts_where_predict_stops_squealing(
+    client: httpx.AsyncClient,
+) -> None:
+    """The line plot's "no squeal" shading, read off the figure, against /predict/batch."""
+    from matplotlib.collections import PolyCollection
+
+    from service.plots.sweep_plots import LEVEL_OUTPUTS, level_plot
+    from service.sweep_answers import answer
+    from service.sweep_request import read_sweep
+
+    angles = np.linspace(0.0, 0.6, 61)
+    body = {
+        "case": {"preset": "meehan2020"},
+        "axes": [{"field": "contact.angle", "values": angles.tolist()}],
+        "outputs": list(LEVEL_OUTPUTS),
+    }
+    figure = level_plot(answer(read_sweep(json.dumps(body).encode())))
+    top = figure.axes[0]
+    spans = [
+        path.vertices[:, 0]
+        for c in top.collections
+        if isinstance(c, PolyCollection) and c.get_facecolor()[0][3] > 0
+        for path in c.get_paths()
+    ]
+    assert len(spans) == 1  # Table 1 squeals up to an angle and is quiet beyond it
+    records = await batch_records(
+        client, [{"preset": "meehan2020", "contact": {"angle": a}} for a in angles.tolist()]
+    )
+    squeals = np.array([r["squeal"] for r in records])
+    last = int(np.flatnonzero(squeals)[-1])
+    assert not squeals[last + 1 :].any()
+    assert spans[0].min() == pytest.approx((angles[last] + angles[last + 1]) / 2)
+    assert spans[0].max() == pytest.approx(angles[-1])
+
+
+async def test_a_rail_field_of_a_wheel_of_several_modes_sharing_the_case_rail(
+    client: httpx.AsyncClient,
+) -> None:
+    modes = [
+        {"mass": 74.5, "damping": 103.0, "stiffness": 3.57e9},
+        {"mass": 60.0, "damping": 80.0, "stiffness": 9.0e9},
+    ]
+    case = {"preset": "meehan2020", "wheel": {"modes": modes}}
+    axes = [{"field": "rail.vertical.damping", "values": [1e4, 4e4]}]
+    r = await post(client, "/sweep", {"case": case, "axes": axes, "outputs": ["spl"]})
+    assert r.status_code == 200, r.text
+    cases = [with_leaf(case, "rail.vertical.damping", v) for v in (1e4, 4e4)]
+    assert r.json()["results"]["spl"] == [rec["spl"] for rec in await batch_records(client, cases)]
+    own = {**modes[1], "rail": {"mass": 50.0, "damping": 2e4, "stiffness": 3e9}}
+    case = {"preset": "meehan2020", "wheel": {"modes": [modes[0], own]}}
+    r = await post(client, "/sweep", {"case": case, "axes": axes})
+    assert r.status_code == 422 and r.json()["errors"][0]["field"] == "axes.0.field", r.text
