@@ -801,6 +801,29 @@ def legend_in(ax: Axes, *sources: Axes, ncols: int = 2) -> None:
     ax.legend(handles, labels, loc="upper center", ncols=ncols, fontsize=7.5, frameon=False)
 
 
+def draw_history_figure(
+    path: Path,
+    entries: Sequence[tuple[Series, bool]],
+    until: float,
+    history_title: str,
+    zoom: tuple[Series, float],
+    sweeps: Sequence[Series],
+    sweep_title: str,
+    suptitle: str,
+    scope: Series | None = None,
+) -> None:
+    """The layout of Figs 4, 6 and 7: (a) the simulated histories with the analytical
+    predictions, (b) a zoom-up of one at a time [s], (c) the SPL against nominal creepage."""
+    fig, axes = history_figure()
+    plot_history(axes["a"], entries, until=until, scope=scope)
+    axes["a"].set_title(history_title)
+    plot_zoom(axes["b"], *zoom)
+    plot_spl_sweep(axes["c"], sweeps, sweep_title)
+    legend_in(axes["legend"], axes["c"])
+    fig.suptitle(suptitle)
+    save(fig, path)
+
+
 def plot_spl_sweep(ax: Axes, sweeps: Sequence[Series], title: str) -> None:
     """SPL against nominal lateral creepage: analytical curves and simulated points."""
     for s in sweeps:
@@ -908,18 +931,17 @@ def figure_4(settings: Settings, out: Path, keys: list[KeyNumber]) -> tuple[Seri
     )
     shown = min(3.0, settings.max_duration)
     wall = simulate([none, viscous], settings, at_least=shown)
-    fig, axes = history_figure()
-    a, b, c = axes["a"], axes["b"], axes["c"]
-    plot_history(a, [(viscous, True), (none, True)], until=shown)
-    a.set_title("(a) simulated wheel velocity at ξo = 16 mrad, with the analytical predictions")
-    plot_zoom(b, viscous, 0.3)
-    plot_spl_sweep(c, [none, viscous], "(c) SPL against nominal creepage (paper's Fig. 4b)")
-    legend_in(axes["legend"], c)
-    fig.suptitle(
+    draw_history_figure(
+        out / "fig4.svg",
+        [(viscous, True), (none, True)],
+        shown,
+        "(a) simulated wheel velocity at ξo = 16 mrad, with the analytical predictions",
+        (viscous, 0.3),
+        [none, viscous],
+        "(c) SPL against nominal creepage (paper's Fig. 4b)",
         "Fig. 4 — no mode coupling (θc = 0) and maximum viscous mode coupling (θc = 0.16 rad)\n"
-        "Table 1, leading outer wheel, V0 = 17.8 m/s"
+        "Table 1, leading outer wheel, V0 = 17.8 m/s",
     )
-    save(fig, out / "fig4.svg")
 
     a0 = scalar_analysis(MEEHAN2020, contact_angle=0.0)
     a16 = scalar_analysis(MEEHAN2020, contact_angle=COUPLED_CONTACT_ANGLE)
@@ -1100,18 +1122,17 @@ def figure_6(settings: Settings, out: Path, keys: list[KeyNumber], none: Series)
     )
     shown = min(3.0, settings.max_duration)
     wall = simulate([mode], settings, at_least=shown)
-    fig, axes = history_figure()
-    a, b, c = axes["a"], axes["b"], axes["c"]
-    plot_history(a, [(mode, True), (none, True)], until=shown)
-    a.set_title("(a) simulated wheel velocity at ξo = 16 mrad, with the analytical predictions")
-    plot_zoom(b, mode, 0.6)
-    plot_spl_sweep(c, [none, mode], "(c) SPL against nominal creepage (paper's Fig. 6b)")
-    legend_in(axes["legend"], c)
-    fig.suptitle(
+    draw_history_figure(
+        out / "fig6.svg",
+        [(mode, True), (none, True)],
+        shown,
+        "(a) simulated wheel velocity at ξo = 16 mrad, with the analytical predictions",
+        (mode, 0.6),
+        [none, mode],
+        "(c) SPL against nominal creepage (paper's Fig. 6b)",
         "Fig. 6 — non-axial wheel mode q = 2.5° against no mode coupling (q = 0)\n"
-        "Table 1, θc = 0, leading outer wheel, V0 = 17.8 m/s"
+        "Table 1, θc = 0, leading outer wheel, V0 = 17.8 m/s",
     )
-    save(fig, out / "fig6.svg")
     assert mode.points is not None and none.points is not None
     assert mode.history is not None and none.history is not None
     gain = mode.curve.spl - none.curve.spl
@@ -1150,21 +1171,19 @@ def figure_7(settings: Settings, out: Path, keys: list[KeyNumber], none: Series)
         settings,
     )
     wall = simulate([stiff], settings, at_least=0.6)
-    fig, axes = history_figure()
-    a, b, c = axes["a"], axes["b"], axes["c"]
-    plot_history(a, [(stiff, True), (none, False)], until=0.6, scope=stiff)
-    a.set_title(
+    draw_history_figure(
+        out / "fig7.svg",
+        [(stiff, True), (none, False)],
+        0.6,
         "(a) simulated wheel velocity at ξo = 16 mrad ((23) is unbounded here: no "
-        "analytical amplitude)"
-    )
-    plot_zoom(b, stiff, 0.016)
-    plot_spl_sweep(c, [none, stiff], "(c) SPL against nominal creepage (paper's Fig. 7b)")
-    legend_in(axes["legend"], c)
-    fig.suptitle(
+        "analytical amplitude)",
+        (stiff, 0.016),
+        [none, stiff],
+        "(c) SPL against nominal creepage (paper's Fig. 7b)",
         "Fig. 7 — stiffness mode coupling (θc = 0.16 rad) against no mode coupling (θc = 0)\n"
-        "rail masses ×1.35 and dampings ×0.05 (§3.2), leading outer wheel, V0 = 17.8 m/s"
+        "rail masses ×1.35 and dampings ×0.05 (§3.2), leading outer wheel, V0 = 17.8 m/s",
+        scope=stiff,
     )
-    save(fig, out / "fig7.svg")
     assert stiff.history is not None and none.history is not None
     assert stiff.history_prediction is not None
     assert stiff.history_case is not None
