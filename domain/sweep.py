@@ -17,9 +17,9 @@ References
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Generic, TypeVar
+from typing import Generic, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -28,7 +28,7 @@ from domain.arrays import Array
 from domain.batch import CaseBatch
 from domain.prediction import SquealPrediction, Unpredictable, predict
 from domain.stability import StabilityAnalysis, stability_analysis
-from domain.variation import Varied, VariedCase
+from domain.variation import VariedCase
 from domain.wheel_modes import dominant_modes
 
 Result = TypeVar("Result", SquealPrediction, StabilityAnalysis)
@@ -50,7 +50,10 @@ class SweepGrid:
     --------
     >>> from domain.parameters import MEEHAN2020
     >>> from domain.variation import VariedInput
-    >>> grid = SweepGrid(varied_case(MEEHAN2020, [VariedInput("contact_angle")]),
+    >>> table1 = CaseBatch.from_case(MEEHAN2020)
+    >>> base = {f: np.ravel(getattr(table1, f)) for f in table1.__dataclass_fields__}
+    >>> base["mode_angle"] = np.array([np.nan])  # an axial mode: q follows θ_c
+    >>> grid = SweepGrid(VariedCase(base, [VariedInput("contact_angle")]),
     ...                  (np.array([0.0, 0.16]),))
     >>> predict_sweep(grid).values(lambda p: p.spl).round(1)  # Meehan (2020): about 5 dB
     array([115.7, 121. ])
@@ -136,20 +139,6 @@ class Swept(Generic[Result]):
         return found
 
 
-def varied_case(
-    case: Mapping[str, Any], inputs: Sequence[Varied], curving: tuple[float, float] | None = None
-) -> VariedCase:
-    """A :class:`VariedCase` of one nested case of one wheel mode (as
-    :data:`domain.parameters.MEEHAN2020`); a case without a mode angle keeps it absent, so
-    that its wheel mode stays axial (q = θ_c) at every contact angle."""
-    batch = CaseBatch.from_case(case)
-    base = {name: np.ravel(getattr(batch, name)).copy() for name in _BATCH_FIELDS}
-    wheel = case.get("wheel")
-    if not (isinstance(wheel, Mapping) and wheel.get("mode_angle") is not None):
-        base["mode_angle"][:] = np.nan
-    return VariedCase(base, list(inputs), curving)
-
-
 def _swept(
     grid: SweepGrid, result: Result, growth_rate: Array, codes: NDArray[np.int8]
 ) -> Swept[Result]:
@@ -188,6 +177,3 @@ def analyse_sweep(grid: SweepGrid) -> Swept[StabilityAnalysis]:
     a = stability_analysis(grid.batch())
     op = a.linearisation.operating_point
     return _swept(grid, a, op.pick(op.growth_rates), a.unpredictable_code)
-
-
-_BATCH_FIELDS = tuple(CaseBatch.__dataclass_fields__)

@@ -90,6 +90,9 @@ REQUIRED = frozenset(p for p in DOMAIN_LEAVES if _FIELD_OF[p] not in DEFAULTED_F
 LABEL_LEAVES = frozenset({"wheel.position"})
 #: CSV columns read as text: the case's id, its preset and its labels.
 TEXT_COLUMNS = frozenset({"id", "preset", *LABEL_LEAVES})
+#: The numbers a case's variations may set (a risk analysis's uncertain fields, a sweep's
+#: axes): every number of the domain's case, and the curve geometry where the case gives it.
+VARIABLE_LEAVES = tuple(p for p in DOMAIN_LEAVES if p not in LABEL_LEAVES) + CURVING
 
 if set(DOMAIN_LEAVES) != set(CASE_LAYOUT.values()) or set(FLAT_OF.values()) != set(RAIL_FLAT):
     raise ImportError("service.schemas.Case and domain.batch.CASE_LAYOUT describe different cases")

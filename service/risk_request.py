@@ -27,7 +27,6 @@ from service.case_input import (
     CURVING,
     DOMAIN_LEAVES,
     FIELD_OF,
-    LABEL_LEAVES,
     batch_fields,
     check_count,
 )
@@ -46,9 +45,8 @@ from service.schemas import (
     valid_range,
 )
 
-#: The fields a risk analysis may make uncertain: every number of the domain's case, and the
-#: curve geometry where the case gives it.
-UNCERTAIN = tuple(p for p in DOMAIN_LEAVES if p not in LABEL_LEAVES) + CURVING
+#: The fields a risk analysis may make uncertain.
+UNCERTAIN = case_input.VARIABLE_LEAVES
 
 
 def _problem(field: str, message: str) -> ProblemError:

@@ -25,9 +25,7 @@ from service.body_validation import readable
 from service.case_input import (
     ANGLE_OF_ATTACK,
     CURVING,
-    DOMAIN_LEAVES,
     FIELD_OF,
-    LABEL_LEAVES,
     batch_fields,
 )
 from service.problems import ProblemError, from_validation_errors
@@ -45,15 +43,10 @@ from service.schemas import (
     valid_range,
 )
 
-#: The fields a sweep may vary (the schema's SWEEP_FIELDS): every number of the domain's
-#: case, and the curve geometry where the case gives it.
-SWEEPABLE = tuple(p for p in DOMAIN_LEAVES if p not in LABEL_LEAVES) + CURVING
-if set(SWEEPABLE) != set(SWEEP_FIELDS):
+if set(case_input.VARIABLE_LEAVES) != set(SWEEP_FIELDS):
     raise ImportError("the sweep schema's fields and the case's numbers disagree")
-#: The fields each wheel mode has its own value of (its single-mode fields, its rail).
-_PER_MODE = frozenset(
-    (*(f"wheel.{k}" for k in SINGLE_MODE_FIELDS), *(p for p in DOMAIN_LEAVES if p[:5] == "rail."))
-)
+#: The fields each wheel mode gives its own value of (a rail of its own: read_sweep checks).
+_PER_MODE = frozenset(f"wheel.{k}" for k in SINGLE_MODE_FIELDS)
 
 
 @dataclass(frozen=True)
@@ -136,8 +129,7 @@ def _check_field(k: int, axis: SweepAxis, axes: list[SweepAxis], several: bool) 
     where = f"axes.{k}.field"
     if any(a.field == axis.field for a in axes[:k]):
         raise _problem(where, f"{axis.field} is swept by axes.{k - 1} already")
-    # A rail field is per mode only where a mode gives its own rail (read_sweep checks).
-    if several and axis.field in _PER_MODE and not axis.relative and axis.field[:5] != "rail.":
+    if several and axis.field in _PER_MODE and not axis.relative:
         raise _problem(
             where,
             f"each wheel mode has its own {axis.field}: sweep it as relative (factors of each "
